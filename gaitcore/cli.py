@@ -1,0 +1,45 @@
+"""The ``gait-explorer`` command line."""
+
+from __future__ import annotations
+
+import argparse
+
+from gaitcore import __version__
+
+
+def _demo(args: argparse.Namespace) -> None:
+    from gaitcore import CompassGait, Slope, find_limit_cycle, from_drake, simulate
+
+    model, slope = CompassGait.goswami(), Slope(args.slope)
+    sim = simulate(model, *from_drake([0.0, 0.0, 0.4, -2.0]), terrain=slope, steps=args.steps)
+    print(f"Passive Goswami walker on a {args.slope} rad slope: {sim.message}.")
+    for rec in sim.steps[-3:]:
+        print(f"  step {rec.index}: {rec.duration:.5f} s, {rec.step_length:.5f} m, "
+              f"θ̇_st⁺ = {rec.dq_post[0]:.6f} rad/s")
+    cycle = find_limit_cycle(model, sim.q_final, sim.dq_final, terrain=slope)
+    if cycle.converged:
+        print(f"Limit cycle: period {cycle.period:.8f} s, step {cycle.step_length:.8f} m, "
+              f"max |eigenvalue| {abs(cycle.eigenvalues[0]):.6f} "
+              f"({'stable' if cycle.stable else 'unstable'}).")
+    else:
+        print(f"No limit cycle: {cycle.message}")
+
+
+def main(argv: list[str] | None = None) -> None:
+    parser = argparse.ArgumentParser(prog="gait-explorer", description=__doc__)
+    parser.add_argument("--version", action="version", version=f"%(prog)s {__version__}")
+    sub = parser.add_subparsers(dest="command", required=True)
+    demo = sub.add_parser("demo", help="walk the passive compass gait down a slope and "
+                                       "find its limit cycle")
+    demo.add_argument("--slope", type=float, default=0.0525, help="slope angle [rad]")
+    demo.add_argument("--steps", type=int, default=40, help="steps to walk (1–10000)")
+    demo.set_defaults(run=_demo)
+    args = parser.parse_args(argv)
+    try:
+        args.run(args)
+    except ValueError as exc:
+        parser.exit(2, f"gait-explorer: error: {exc}\n")
+
+
+if __name__ == "__main__":
+    main()
