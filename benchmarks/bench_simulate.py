@@ -16,9 +16,9 @@ import numpy as np
 from scipy.integrate import solve_ivp
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from _timing import median_seconds  # noqa: E402
+from _timing import median_seconds
 
-from gaitcore import CompassGait, Slope, from_drake, impact_map, simulate  # noqa: E402
+from gaitcore import CompassGait, Slope, from_drake, impact_map, simulate
 
 STEPS = 100
 MODEL = CompassGait.goswami()
