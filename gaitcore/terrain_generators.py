@@ -52,7 +52,7 @@ def _pieces(length: float, piece: tuple[float, float], rng: np.random.Generator)
 def random_blocks(seed: int = 0, length: float = 10.0,
                   block_length: tuple[float, float] = (0.4, 1.0),
                   height_change: tuple[float, float] = (-0.05, 0.05),
-                  run_up: float = 1.0) -> Blocks:
+                  run_up: float = 1.0, height_step: float | None = None) -> Blocks:
     """Blocks of random length, each a random height change from the previous one.
 
     Args:
@@ -62,6 +62,9 @@ def random_blocks(seed: int = 0, length: float = 10.0,
         height_change: (min, max) change of height from one block to the next [m],
             within [−1, 1].
         run_up: flat ground before x = 0 [m], [0, 100].
+        height_step: if given [m], every height change is a whole multiple of it (drawn
+            uniformly among the multiples in ``height_change``), so that a motion-primitive
+            library with that height grid can step between any two neighbouring blocks.
     """
     length = _number("length", length, 1e-3, 1000.0)
     piece = _range("block_length", block_length, 0.05, 100.0)
@@ -69,7 +72,15 @@ def random_blocks(seed: int = 0, length: float = 10.0,
     run_up = _number("run_up", run_up, 0.0, 100.0)
     rng = np.random.default_rng(_seed(seed))
     sizes = _pieces(length, piece, rng)
-    heights = np.concatenate([[0.0], np.cumsum(rng.uniform(dh[0], dh[1], sizes.size))])
+    if height_step is None:
+        changes = rng.uniform(dh[0], dh[1], sizes.size)
+    else:
+        quantum = _number("height_step", height_step, 1e-4, 1.0)
+        steps = np.arange(math.ceil(dh[0] / quantum - 1e-9), math.floor(dh[1] / quantum + 1e-9) + 1)
+        if steps.size == 0:
+            raise ValueError(f"no multiple of height_step = {quantum} lies in height_change {dh}")
+        changes = quantum * rng.choice(steps, sizes.size)
+    heights = np.concatenate([[0.0], np.cumsum(changes)])
     edges = np.concatenate([[-run_up - 1.0, 0.0], np.cumsum(sizes)])
     return Blocks(edges, heights)
 

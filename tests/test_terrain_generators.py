@@ -15,6 +15,15 @@ def test_random_blocks_respect_lengths_and_height_changes():
     assert t.edges[1] == 0.0 and t.heights[0] == 0.0 and t.edges[-1] >= 10.0
 
 
+def test_quantised_height_changes_are_multiples_of_the_step():
+    t = random_blocks(seed=4, height_change=(-0.05, 0.05), height_step=0.025)
+    k = np.diff(t.heights) / 0.025
+    np.testing.assert_allclose(k, np.round(k), atol=1e-9)
+    assert set(np.round(k).astype(int)) <= {-2, -1, 0, 1, 2} and len(set(np.round(k))) > 2
+    with pytest.raises(ValueError, match="no multiple of height_step"):
+        random_blocks(height_change=(0.01, 0.02), height_step=0.025)
+
+
 def test_same_seed_same_course_different_seed_different_course():
     a, b = random_blocks(seed=11), random_blocks(seed=11)
     np.testing.assert_array_equal(a.edges, b.edges)
