@@ -11,7 +11,7 @@ $(BIN)/python:
 
 run: $(BIN)/python
 	$(BIN)/python -m pip install --quiet -e .
-	$(BIN)/gait-explorer demo
+	$(BIN)/gait-explorer serve
 
 test: $(BIN)/python
 	$(BIN)/python -m pip install --quiet -e ".[test]"

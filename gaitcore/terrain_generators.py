@@ -52,7 +52,8 @@ def _pieces(length: float, piece: tuple[float, float], rng: np.random.Generator)
 def random_blocks(seed: int = 0, length: float = 10.0,
                   block_length: tuple[float, float] = (0.4, 1.0),
                   height_change: tuple[float, float] = (-0.05, 0.05),
-                  run_up: float = 1.0, height_step: float | None = None) -> Blocks:
+                  run_up: float = 1.0, height_step: float | None = None,
+                  max_height: float | None = None) -> Blocks:
     """Blocks of random length, each a random height change from the previous one.
 
     Args:
@@ -65,6 +66,8 @@ def random_blocks(seed: int = 0, length: float = 10.0,
         height_step: if given [m], every height change is a whole multiple of it (drawn
             uniformly among the multiples in ``height_change``), so that a motion-primitive
             library with that height grid can step between any two neighbouring blocks.
+        max_height: if given [m], block heights stay within ``±max_height`` of the run-up:
+            a change that would leave the band is reflected back into it.
     """
     length = _number("length", length, 1e-3, 1000.0)
     piece = _range("block_length", block_length, 0.05, 100.0)
@@ -80,7 +83,8 @@ def random_blocks(seed: int = 0, length: float = 10.0,
         if steps.size == 0:
             raise ValueError(f"no multiple of height_step = {quantum} lies in height_change {dh}")
         changes = quantum * rng.choice(steps, sizes.size)
-    heights = np.concatenate([[0.0], np.cumsum(changes)])
+    heights = _walk(changes, None if max_height is None
+                    else _number("max_height", max_height, 0.0, 100.0))
     edges = np.concatenate([[-run_up - 1.0, 0.0], np.cumsum(sizes)])
     return Blocks(edges, heights)
 
@@ -133,6 +137,19 @@ def random_stones(seed: int = 0, length: float = 10.0,
     heights = np.concatenate([[0.0], np.cumsum(rng.uniform(*dh, keep))])
     return SteppingStones(np.concatenate([[-run_up - 0.5], starts]),
                           np.concatenate([[0.0], ends]), heights, pit_depth=pit_depth)
+
+
+def _walk(changes: np.ndarray, band: float | None) -> np.ndarray:
+    """Heights from 0 by ``changes``, each reflected back into ``[−band, band]``."""
+    if band is None:
+        return np.concatenate([[0.0], np.cumsum(changes)])
+    heights = [0.0]
+    for dh in changes:
+        h = heights[-1] + dh
+        if abs(h) > band + 1e-12:
+            h = heights[-1] - dh
+        heights.append(min(band, max(-band, h)))
+    return np.array(heights)
 
 
 def _seed(seed: Any) -> int:

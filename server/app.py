@@ -1,15 +1,65 @@
-"""Application factory: ``create_app()`` builds the FastAPI app with its routers."""
+"""Application factory: ``create_app()`` builds the FastAPI app with its routers.
+
+The lifespan starts the worker processes (and warms them up with a one-step walk), the
+result store and the job manager; nothing is computed at import.
+"""
 
 from __future__ import annotations
 
+from collections.abc import AsyncIterator
+from contextlib import asynccontextmanager
+
 from fastapi import FastAPI
+from fastapi.middleware.cors import CORSMiddleware
 
 from gaitcore import __version__
-from server.routes import meta
+from server.docs import install_docs
+from server.errors import BodyLimit, install_error_handlers
+from server.routes import dynamics, jobs, limit_cycle, meta, results, simulate, terrain
+from server.services import Services
+from server.settings import Settings
+
+DESCRIPTION = """Compass-gait dynamics, hybrid simulation, limit cycles and terrain over HTTP.
+
+Every computation is gaitcore's; this layer validates, runs the work in worker processes
+and converts. Bad input is a 422 whose `message` names the field and its bound. Long runs
+are jobs (`POST /api/jobs/simulate`, `POST /api/jobs/limit-cycle`) with progress as
+server-sent events, cancellation and a time limit. Results are kept for download as JSON
+or CSV (`GET /api/results/{id}.json|.csv`) in a cache bounded by size.
+"""
 
 
-def create_app() -> FastAPI:
-    app = FastAPI(title="Gait explorer", version=__version__,
-                  description="Compass-gait dynamics, simulation and limit cycles over HTTP.")
-    app.include_router(meta.router, prefix="/api")
+def create_app(settings: Settings | None = None, *,
+               cors_origins: tuple[str, ...] | list[str] | None = None) -> FastAPI:
+    """The gait explorer's API.
+
+    Args:
+        settings: limits and switches; default :meth:`Settings.from_env`.
+        cors_origins: overrides ``settings.cors_origins`` (CORS is off when empty).
+    """
+    settings = Settings.from_env() if settings is None else settings
+    if cors_origins is not None:
+        settings = Settings(**{**settings.__dict__, "cors_origins": tuple(cors_origins)})
+
+    @asynccontextmanager
+    async def lifespan(app: FastAPI) -> AsyncIterator[None]:
+        services = Services.create(settings)
+        await services.start()
+        app.state.services = services
+        try:
+            yield
+        finally:
+            await services.close()
+
+    app = FastAPI(title="Gait explorer", version=__version__, description=DESCRIPTION,
+                  lifespan=lifespan, docs_url=None, redoc_url=None)
+    app.state.settings = settings
+    if settings.cors_origins:
+        app.add_middleware(CORSMiddleware, allow_origins=list(settings.cors_origins),
+                           allow_methods=["GET", "POST", "DELETE"], allow_headers=["*"])
+    app.add_middleware(BodyLimit, max_body_bytes=settings.max_body_bytes)
+    install_error_handlers(app)
+    for module in (meta, dynamics, simulate, limit_cycle, terrain, jobs, results):
+        app.include_router(module.router, prefix="/api")
+    install_docs(app)
     return app

@@ -25,9 +25,12 @@ def test_passive_example_reports_the_published_cycle():
 
 
 def test_cli_demo_and_bad_input():
-    ok = subprocess.run([sys.executable, "-m", "gaitcore.cli", "demo", "--steps", "5"],
+    ok = subprocess.run([sys.executable, "-m", "server.cli", "demo", "--steps", "5"],
                         capture_output=True, text=True, timeout=300, cwd=ROOT)
     assert ok.returncode == 0 and "completed 5 steps" in ok.stdout
-    bad = subprocess.run([sys.executable, "-m", "gaitcore.cli", "demo", "--slope", "2"],
+    bad = subprocess.run([sys.executable, "-m", "server.cli", "demo", "--slope", "2"],
                          capture_output=True, text=True, timeout=300, cwd=ROOT)
     assert bad.returncode == 2 and "angle must lie in" in bad.stderr
+    port = subprocess.run([sys.executable, "-m", "server.cli", "serve", "--port", "70000"],
+                          capture_output=True, text=True, timeout=300, cwd=ROOT)
+    assert port.returncode == 2 and "port must lie in [0, 65535]" in port.stderr

@@ -24,6 +24,15 @@ def test_quantised_height_changes_are_multiples_of_the_step():
         random_blocks(height_change=(0.01, 0.02), height_step=0.025)
 
 
+def test_heights_stay_in_the_band():
+    t = random_blocks(seed=9, length=50.0, height_change=(-0.05, 0.05), height_step=0.025,
+                      max_height=0.05)
+    assert np.all(np.abs(t.heights) <= 0.05 + 1e-12)
+    assert np.all(np.abs(np.diff(t.heights)) <= 0.05 + 1e-12)
+    free = random_blocks(seed=9, length=50.0, height_change=(-0.05, 0.05), height_step=0.025)
+    assert np.abs(free.heights).max() > 0.05  # without the band this walk leaves it
+
+
 def test_same_seed_same_course_different_seed_different_course():
     a, b = random_blocks(seed=11), random_blocks(seed=11)
     np.testing.assert_array_equal(a.edges, b.edges)

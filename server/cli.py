@@ -1,4 +1,5 @@
-"""The ``gait-explorer`` command line."""
+"""The ``gait-explorer`` command line: ``demo`` (a passive walk in the terminal) and
+``serve`` (the HTTP API)."""
 
 from __future__ import annotations
 
@@ -25,6 +26,22 @@ def _demo(args: argparse.Namespace) -> None:
         print(f"No limit cycle: {cycle.message}")
 
 
+def _serve(args: argparse.Namespace) -> None:
+    import uvicorn
+
+    from server import create_app
+    from server.settings import Settings
+
+    if not 0 <= args.port <= 65535:
+        raise ValueError(f"port must lie in [0, 65535], got {args.port}")
+    settings = Settings.from_env(**({"cors_origins": tuple(args.cors_origin)}
+                                    if args.cors_origin else {}))
+    print(f"Gait explorer API on http://{args.host}:{args.port} "
+          f"(docs at http://{args.host}:{args.port}/docs)", flush=True)
+    uvicorn.run(create_app(settings), host=args.host, port=args.port,
+                log_level=args.log_level, timeout_graceful_shutdown=5)
+
+
 def main(argv: list[str] | None = None) -> None:
     parser = argparse.ArgumentParser(prog="gait-explorer", description=__doc__)
     parser.add_argument("--version", action="version", version=f"%(prog)s {__version__}")
@@ -34,6 +51,16 @@ def main(argv: list[str] | None = None) -> None:
     demo.add_argument("--slope", type=float, default=0.0525, help="slope angle [rad]")
     demo.add_argument("--steps", type=int, default=40, help="steps to walk (1–10000)")
     demo.set_defaults(run=_demo)
+    serve = sub.add_parser("serve", help="run the HTTP API (docs at /docs)")
+    serve.add_argument("--host", default="127.0.0.1", help="address to bind (default: "
+                                                          "127.0.0.1, this machine only)")
+    serve.add_argument("--port", type=int, default=8000, help="port (default: 8000)")
+    serve.add_argument("--cors-origin", action="append", default=[],
+                       help="allow this origin by CORS (repeatable; default: CORS off; "
+                            "also GAIT_EXPLORER_CORS_ORIGINS)")
+    serve.add_argument("--log-level", default="info",
+                       choices=["critical", "error", "warning", "info", "debug"])
+    serve.set_defaults(run=_serve)
     args = parser.parse_args(argv)
     try:
         args.run(args)

@@ -1,0 +1,173 @@
+"""Benchmark: the HTTP API under load, against a server this script starts and stops.
+
+Starts ``gait-explorer serve`` on a free loopback port, then for each endpoint and each
+number of concurrent clients (1 and 16; each client a thread with a keep-alive
+connection) sends a bounded number of requests (or stops after a time bound), and
+prints p50/p99 latency, throughput and errors. Requests vary the start slightly so that
+no two are the same. A baseline measured in the same run, the direct gaitcore call
+(model + conversion for dynamics, ``simulate`` for the walk), shows the HTTP overhead.
+
+Targets on the 2-core reference machine: zero errors; p99 of a 10-step simulation
+≤ 250 ms at 16 clients; /api/dynamics ≥ 500 requests/s.
+"""
+
+from __future__ import annotations
+
+import http.client
+import json
+import os
+import signal
+import socket
+import subprocess
+import sys
+import threading
+import time
+from pathlib import Path
+
+import numpy as np
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from _timing import median_seconds
+
+from gaitcore import CompassGait, Slope, from_drake, simulate
+
+ROOT = Path(__file__).resolve().parents[1]
+#: Per scenario: at most this many requests, and at most this many seconds.
+MAX_REQUESTS = {"dynamics": 3000, "simulate": 400}
+MAX_SECONDS = 20.0
+CLIENTS = (1, 16)
+
+
+def dynamics_body(i: int) -> dict:
+    return {"model": "goswami", "u": 0.5,
+            "state": {"convention": "drake", "x": [0.1, -0.2, 0.3 + 1e-6 * i, -0.4]}}
+
+
+def simulate_body(i: int) -> dict:
+    return {"model": "goswami", "steps": 10, "terrain": {"kind": "slope", "angle": 0.0525},
+            "state": {"convention": "drake", "x": [0.0, 0.0, 0.4 + 1e-6 * (i % 1000), -2.0]}}
+
+
+def _free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+def start_server() -> tuple[subprocess.Popen, int]:
+    port = _free_port()
+    proc = subprocess.Popen([sys.executable, "-m", "server.cli", "serve", "--port", str(port),
+                             "--log-level", "warning"], cwd=ROOT, stdout=subprocess.DEVNULL,
+                            start_new_session=True)
+    deadline = time.monotonic() + 60
+    while time.monotonic() < deadline:
+        try:
+            conn = http.client.HTTPConnection("127.0.0.1", port, timeout=1)
+            conn.request("GET", "/api/health")
+            if conn.getresponse().status == 200:
+                return proc, port
+        except OSError:
+            time.sleep(0.1)
+    stop_server(proc)
+    raise SystemExit("the server did not start within 60 s")
+
+
+def stop_server(proc: subprocess.Popen) -> None:
+    os.killpg(proc.pid, signal.SIGINT)
+    try:
+        proc.wait(30)
+    except subprocess.TimeoutExpired:
+        os.killpg(proc.pid, signal.SIGKILL)
+        proc.wait()
+
+
+def load(port: int, path: str, make_body, clients: int, total: int) -> dict:
+    """``total`` requests from ``clients`` threads; latencies [s], errors, wall time."""
+    latencies: list[float] = []
+    errors: list[str] = []
+    counter = iter(range(total))
+    lock = threading.Lock()
+    stop_at = time.monotonic() + MAX_SECONDS
+
+    def client() -> None:
+        conn = http.client.HTTPConnection("127.0.0.1", port, timeout=60)
+        while time.monotonic() < stop_at:
+            with lock:
+                i = next(counter, None)
+            if i is None:
+                break
+            body = json.dumps(make_body(i))
+            t0 = time.perf_counter()
+            try:
+                conn.request("POST", path, body, {"content-type": "application/json"})
+                response = conn.getresponse()
+                response.read()
+                ok = response.status == 200
+            except OSError as exc:
+                ok, response = False, exc
+                conn = http.client.HTTPConnection("127.0.0.1", port, timeout=60)
+            dt = time.perf_counter() - t0
+            with lock:
+                latencies.append(dt)
+                if not ok:
+                    errors.append(str(getattr(response, "status", response)))
+        conn.close()
+
+    threads = [threading.Thread(target=client) for _ in range(clients)]
+    t0 = time.perf_counter()
+    for t in threads:
+        t.start()
+    for t in threads:
+        t.join()
+    wall = time.perf_counter() - t0
+    lat = np.array(latencies)
+    return {"n": lat.size, "errors": len(errors), "p50": np.percentile(lat, 50),
+            "p99": np.percentile(lat, 99), "rate": lat.size / wall}
+
+
+def baselines() -> dict[str, float]:
+    from server.convert import dynamics_result
+
+    model = CompassGait.goswami()
+    q, dq = from_drake(np.array([0.1, -0.2, 0.3, -0.4]))
+    slope = Slope(0.0525)
+    start = from_drake(np.array([0.0, 0.0, 0.4, -2.0]))
+    return {
+        "dynamics": median_seconds(lambda: dynamics_result(model, q, dq, 0.5, [0.0, 0.0]),
+                                   repeats=201),
+        "simulate": median_seconds(lambda: simulate(model, *start, terrain=slope, steps=10),
+                                   repeats=15),
+    }
+
+
+def main() -> None:
+    base = baselines()
+    proc, port = start_server()
+    rows = []
+    try:
+        for name, path, make in (("dynamics", "/api/dynamics", dynamics_body),
+                                 ("simulate", "/api/simulate", simulate_body)):
+            load(port, path, make, 4, 20)  # warm up
+            for clients in CLIENTS:
+                rows.append((name, clients, load(port, path, make, clients,
+                                                 MAX_REQUESTS[name])))
+    finally:
+        stop_server(proc)
+    print(f"HTTP API on 127.0.0.1, {os.cpu_count()} cores; server and clients share them.")
+    print(f"{'endpoint':<28}{'clients':>8}{'requests':>10}{'errors':>8}{'p50 ms':>9}"
+          f"{'p99 ms':>9}{'req/s':>9}{'direct ms':>11}")
+    labels = {"dynamics": "POST /api/dynamics", "simulate": "POST /api/simulate (10 steps)"}
+    for name, clients, r in rows:
+        print(f"{labels[name]:<28}{clients:>8}{r['n']:>10}{r['errors']:>8}"
+              f"{r['p50'] * 1e3:>9.2f}{r['p99'] * 1e3:>9.2f}{r['rate']:>9.1f}"
+              f"{base[name] * 1e3:>11.3f}")
+    print("direct ms: baseline, the same gaitcore call in this process (median).")
+    print("planning: not benchmarked; no plan endpoint yet.")
+    total_errors = sum(r["errors"] for _, _, r in rows)
+    print(f"errors: {total_errors}")
+    if total_errors:
+        raise SystemExit(1)
+
+
+if __name__ == "__main__":
+    main()

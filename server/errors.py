@@ -1,0 +1,193 @@
+"""Errors as JSON: every failure the API reports has a ``message`` a person can read.
+
+- Bad input is 422: pydantic's validation errors (the field and its bound), and the
+  ``ValueError`` sentences gaitcore raises for inputs only it can judge (an infeasible
+  start, a malformed terrain), which :func:`core_input` turns into :class:`InputError`.
+- HTTP errors keep their status (404 unknown id, 413 body too large, 429/503 busy).
+- Anything else is a bug: a 500 with a JSON body, the last resort (the tests show none).
+"""
+
+from __future__ import annotations
+
+import logging
+import re
+from collections.abc import Iterator, Sequence
+from contextlib import contextmanager
+from typing import Any
+
+from fastapi import FastAPI, Request
+from fastapi.exceptions import RequestValidationError
+from fastapi.responses import JSONResponse
+from pydantic import BaseModel, Field, ValidationError
+from starlette.exceptions import HTTPException
+
+log = logging.getLogger("server")
+
+
+class ErrorItem(BaseModel):
+    loc: list[str | int] = Field(description="where: 'body', then field names and indices")
+    msg: str = Field(description="what is wrong, with the bound that was broken")
+    type: str = Field(description="machine-readable kind, e.g. 'greater_than', 'value_error'")
+
+
+class ErrorResponse(BaseModel):
+    """The body of every error response."""
+
+    message: str = Field(description="one readable sentence (several errors joined by '; ')",
+                         examples=["body.model.leg_mass: Input should be greater than 0"])
+    detail: list[ErrorItem] | str = Field(
+        description="the individual validation errors, or the HTTP error's text")
+
+
+class InputError(Exception):
+    """Input that gaitcore rejected (its ``ValueError`` sentence), reported as 422."""
+
+    def __init__(self, message: str, loc: Sequence[str | int] = ("body",)):
+        super().__init__(message)
+        self.message, self.loc = message, list(loc)
+
+
+@contextmanager
+def core_input(loc: Sequence[str | int] = ("body",)) -> Iterator[None]:
+    """Turn gaitcore's ``ValueError`` (bad input, by its contract) into :class:`InputError`.
+
+    A pydantic ``ValidationError`` is a ``ValueError`` too, but one raised here is the
+    server's own bug, so it is left alone.
+    """
+    try:
+        yield
+    except ValidationError:
+        raise
+    except ValueError as exc:
+        raise InputError(str(exc), loc) from exc
+
+
+def _loc_text(loc: Sequence[Any]) -> str:
+    return ".".join(str(p) for p in loc)
+
+
+def _items(errors: Sequence[dict[str, Any]]) -> list[dict[str, Any]]:
+    # Only loc, msg and type: "input" may hold NaN (not JSON) or a megabyte of body, and
+    # "ctx" may hold exception objects.
+    return [{"loc": [p if isinstance(p, int) else str(p) for p in e.get("loc", ())],
+             "msg": str(e.get("msg", "")).removeprefix("Value error, "),
+             "type": str(e.get("type", ""))} for e in errors]
+
+
+def error_body(message: str, detail: list[dict[str, Any]] | str) -> dict[str, Any]:
+    return {"message": message, "detail": detail}
+
+
+async def _validation_error(request: Request, exc: RequestValidationError) -> JSONResponse:
+    items = _items(exc.errors())
+    message = "; ".join(f"{_loc_text(i['loc'])}: {i['msg']}" for i in items[:5])
+    if len(items) > 5:
+        message += f"; and {len(items) - 5} more"
+    return JSONResponse(error_body(message or "invalid request", items), status_code=422)
+
+
+async def _input_error(request: Request, exc: InputError) -> JSONResponse:
+    item = {"loc": exc.loc, "msg": exc.message, "type": "value_error"}
+    return JSONResponse(error_body(f"{_loc_text(exc.loc)}: {exc.message}", [item]),
+                        status_code=422)
+
+
+async def _http_error(request: Request, exc: HTTPException) -> JSONResponse:
+    text = str(exc.detail)
+    headers = dict(getattr(exc, "headers", None) or {})
+    if exc.status_code == 400 and text.startswith("There was an error parsing the body"):
+        # Bytes that are not JSON text (not UTF-8): bad input like any other.
+        text = "body: the request body is not valid JSON text (UTF-8)"
+        item = {"loc": ["body"], "msg": text, "type": "json_invalid"}
+        return JSONResponse(error_body(text, [item]), status_code=422)
+    if exc.status_code == 405:
+        # Starlette names only the first route that matched the path; a path served by
+        # several routes (GET and DELETE /api/jobs/{id}) allows all of their methods.
+        allowed = _allowed_methods(request)
+        headers["Allow"] = ", ".join(sorted(allowed))
+        text = f"method {request.method} not allowed here; allowed: {headers['Allow']}"
+    return JSONResponse(error_body(text, text), status_code=exc.status_code,
+                        headers=headers or None)
+
+
+def _allowed_methods(request: Request) -> set[str]:
+    """Methods the OpenAPI schema documents for the request's path."""
+    path = request.url.path
+    paths = request.app.openapi()["paths"]
+    if path in paths:  # a literal path is its own operation (/api/jobs/limits)
+        return {m.upper() for m in paths[path]}
+    methods: set[str] = set()
+    for template, item in paths.items():
+        pattern = re.sub(r"\\\{[^/]+?\\\}", "[^/]+", re.escape(template))
+        if re.fullmatch(pattern, path):
+            methods |= {m.upper() for m in item}
+    return methods
+
+
+async def _unexpected(request: Request, exc: Exception) -> JSONResponse:
+    log.exception("unexpected error in %s %s", request.method, request.url.path)
+    text = "internal server error: an unexpected failure, please report it"
+    return JSONResponse(error_body(text, f"{type(exc).__name__}"), status_code=500)
+
+
+def install_error_handlers(app: FastAPI) -> None:
+    app.add_exception_handler(RequestValidationError, _validation_error)
+    app.add_exception_handler(InputError, _input_error)
+    app.add_exception_handler(HTTPException, _http_error)
+    app.add_exception_handler(Exception, _unexpected)
+
+
+_TEXT = {404: "Unknown id", 413: "Request body too large", 422: "Invalid input",
+         429: "Too many active jobs", 503: "Server busy"}
+
+
+def error_responses(*codes: int) -> dict[int | str, dict[str, Any]]:
+    """``responses=`` entries documenting the error bodies in the OpenAPI schema."""
+    return {code: {"model": ErrorResponse, "description": _TEXT.get(code, "Error")}
+            for code in codes}
+
+
+def json_error_responses(*codes: int) -> dict[int | str, dict[str, Any]]:
+    """The same, spelled out as JSON for a route whose success is not JSON."""
+    schema = {"$ref": "#/components/schemas/ErrorResponse"}
+    return {code: {"description": _TEXT.get(code, "Error"),
+                   "content": {"application/json": {"schema": schema}}} for code in codes}
+
+
+class BodyLimit:
+    """Reject request bodies over ``max_body_bytes`` with a JSON 413.
+
+    A ``Content-Length`` over the limit is answered before the body is read; a streamed
+    body is counted as it arrives and stopped with an ``HTTPException`` once it passes
+    the limit, which the handler above turns into the same JSON. (FastAPI's own
+    ``max_body_size`` answers the first case in plain text, outside the error handlers.)
+    """
+
+    def __init__(self, app: Any, max_body_bytes: int):
+        self.app, self.limit = app, max_body_bytes
+
+    def _too_large(self, size: int | None = None) -> str:
+        has = f"has {size} bytes," if size is not None else "has"
+        return f"Content Too Large: the request body {has} more than the limit of {self.limit}"
+
+    async def __call__(self, scope: dict[str, Any], receive: Any, send: Any) -> None:
+        if scope["type"] != "http":
+            await self.app(scope, receive, send)
+            return
+        for name, value in scope.get("headers", ()):
+            if name == b"content-length" and value.isdigit() and int(value) > self.limit:
+                text = self._too_large(int(value))
+                await JSONResponse(error_body(text, text), status_code=413)(scope, receive, send)
+                return
+        seen = 0
+
+        async def counted() -> dict[str, Any]:
+            nonlocal seen
+            message = await receive()
+            if message["type"] == "http.request":
+                seen += len(message.get("body", b""))
+                if seen > self.limit:
+                    raise HTTPException(413, self._too_large())
+            return message
+
+        await self.app(scope, counted, send)

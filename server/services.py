@@ -1,0 +1,70 @@
+"""What the lifespan builds and the routes share: worker pools, the result store, jobs."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Annotated, Any
+
+from fastapi import Depends, HTTPException, Request
+
+from server.convert import Output
+from server.errors import InputError
+from server.jobs import JobManager
+from server.results import ResultStore
+from server.settings import Settings
+from server.workers import TaskInputError, WorkerPool
+
+
+@dataclass(eq=False)
+class Services:
+    settings: Settings
+    compute: WorkerPool
+    job_pool: WorkerPool
+    store: ResultStore
+    jobs: JobManager
+
+    @classmethod
+    def create(cls, settings: Settings) -> Services:
+        store = ResultStore(settings.result_cache_bytes)
+        job_pool = WorkerPool(settings.job_workers, "jobs")
+        jobs = JobManager(job_pool, store, max_active=settings.max_active_jobs,
+                          max_retained=settings.max_retained_jobs)
+        return cls(settings, WorkerPool(settings.compute_workers, "compute"), job_pool,
+                   store, jobs)
+
+    async def start(self) -> None:
+        await self.compute.start()
+        await self.job_pool.start()
+
+    async def close(self) -> None:
+        await self.jobs.close()
+        await self.compute.close()
+        await self.job_pool.close()
+
+    async def run(self, task: str, *args: Any) -> Output:
+        """Run a synchronous request's task in the compute pool and store its result.
+
+        503 when too many requests wait; 422 for gaitcore's input errors and for work
+        that overruns the request time limit (it belongs in a job).
+        """
+        limit = self.settings.request_time_limit
+        if self.compute.waiting >= self.settings.max_pending_requests:
+            raise HTTPException(503, "the server is busy: too many computations are queued; "
+                                     "retry shortly", headers={"Retry-After": "1"})
+        try:
+            out: Output = await self.compute.run(task, *args, timeout=limit)
+        except TaskInputError as exc:
+            raise InputError(str(exc)) from exc
+        except TimeoutError as exc:
+            raise InputError(f"the computation ran longer than the {limit:g} s limit of a "
+                             f"synchronous request; submit it as a job "
+                             f"(POST /api/jobs/...), which reports progress") from exc
+        self.store.put(args[-1], out)
+        return out
+
+
+def _services(request: Request) -> Services:
+    return request.app.state.services
+
+
+ServicesDep = Annotated[Services, Depends(_services)]

@@ -1,0 +1,79 @@
+"""Server settings: limits and switches, from ``create_app`` arguments or the environment."""
+
+from __future__ import annotations
+
+import os
+from dataclasses import dataclass, field, fields, replace
+
+#: Prefix of the environment variables read by :meth:`Settings.from_env`.
+ENV_PREFIX = "GAIT_EXPLORER_"
+
+
+def _cpu_count() -> int:
+    return max(1, len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity")
+               else (os.cpu_count() or 1))
+
+
+@dataclass(frozen=True)
+class Settings:
+    """What the server allows and how much it keeps.
+
+    Attributes:
+        cors_origins: origins allowed by CORS; empty (the default) turns CORS off.
+        max_body_bytes: largest request body [bytes]; larger ones get 413.
+        compute_workers: worker processes for synchronous requests (default: one per core).
+        request_time_limit: wall-clock limit of one synchronous computation [s].
+        max_pending_requests: synchronous computations queued or running at once; more
+            get 503 with ``Retry-After``.
+        job_workers: jobs that run at the same time (one process each).
+        max_active_jobs: jobs queued or running at once; more get 429.
+        max_retained_jobs: finished jobs kept for ``GET /api/jobs/{id}``; oldest go first.
+        job_time_limit: default and largest wall-clock limit of one job [s].
+        result_cache_bytes: total size of the stored results (JSON + table); least
+            recently used go first.
+    """
+
+    cors_origins: tuple[str, ...] = ()
+    max_body_bytes: int = 1 << 20
+    compute_workers: int = field(default_factory=_cpu_count)
+    request_time_limit: float = 30.0
+    max_pending_requests: int = 64
+    job_workers: int = 2
+    max_active_jobs: int = 8
+    max_retained_jobs: int = 64
+    job_time_limit: float = 300.0
+    result_cache_bytes: int = 256 << 20
+
+    def __post_init__(self) -> None:
+        for name in ("max_body_bytes", "compute_workers", "max_pending_requests", "job_workers",
+                     "max_active_jobs", "max_retained_jobs", "result_cache_bytes"):
+            value = getattr(self, name)
+            if isinstance(value, bool) or not isinstance(value, int) or value < 1:
+                raise ValueError(f"{name} must be an integer ≥ 1, got {value!r}")
+        for name in ("request_time_limit", "job_time_limit"):
+            value = getattr(self, name)
+            if not isinstance(value, (int, float)) or not 0 < value <= 86_400:
+                raise ValueError(f"{name} must be a number of seconds in (0, 86400], "
+                                 f"got {value!r}")
+        object.__setattr__(self, "cors_origins", tuple(self.cors_origins))
+
+    @classmethod
+    def from_env(cls, environ: dict[str, str] | None = None, **overrides: object) -> Settings:
+        """Settings from ``GAIT_EXPLORER_<NAME>`` variables (``CORS_ORIGINS`` comma-separated),
+        then ``overrides``."""
+        env = os.environ if environ is None else environ
+        values: dict[str, object] = {}
+        for f in fields(cls):
+            raw = env.get(ENV_PREFIX + f.name.upper())
+            if raw is None:
+                continue
+            if f.name == "cors_origins":
+                values[f.name] = tuple(o.strip() for o in raw.split(",") if o.strip())
+            else:
+                kind = float if f.name.endswith("time_limit") else int
+                try:
+                    values[f.name] = kind(raw)
+                except ValueError as exc:
+                    raise ValueError(f"{ENV_PREFIX}{f.name.upper()} must be a number, "
+                                     f"got {raw!r}") from exc
+        return replace(cls(**values), **overrides)  # type: ignore[arg-type]

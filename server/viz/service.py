@@ -1,0 +1,171 @@
+"""The live 3D view as a service the HTTP app starts, stops and sends walks to.
+
+viser runs its own web server (HTTP page + websocket) on its own port and thread; it is
+not mounted into the FastAPI app. The app creates one :class:`VizService`, calls
+:meth:`VizService.start` in its lifespan start-up and :meth:`VizService.stop` at shutdown,
+and includes :func:`server.viz.routes.make_router`.
+
+Every browser that connects gets a :class:`~server.viz.playback.ClientView` of its own
+(scene, controls, playback thread), so two users never fight over one view; it is
+released when the browser disconnects. :meth:`VizService.show` sends a walk to every
+client (and to clients that connect later) or to one client.
+"""
+
+from __future__ import annotations
+
+import asyncio
+import threading
+from typing import Any, Protocol
+
+import numpy as np
+import viser
+
+from gaitcore.model import CompassGait
+from gaitcore.simulate import Simulation
+from gaitcore.terrain import Terrain
+from server.viz.export import EXPORT_FPS, Exporter
+from server.viz.playback import MAX_FPS, ClientView
+from server.viz.track import Track, walk_from
+
+
+class VizSource(Protocol):
+    """What a stored result must hold to be shown (see :mod:`server.viz.routes`)."""
+
+    simulation: Simulation
+    terrain: Terrain
+    model: CompassGait
+
+
+class VizService:
+    """Owns the viser server, the per-client views and the exporter.
+
+    Args:
+        host, port: where viser listens (its own port, not the API's). If the port is
+            taken viser moves to the next free one; :attr:`port` reports the bound port.
+        fps: frame rate of live playback, at most 60.
+    """
+
+    def __init__(self, host: str = "127.0.0.1", port: int = 8080, *, fps: float = MAX_FPS):
+        if not 0.0 < fps <= MAX_FPS:
+            raise ValueError(f"fps must lie in (0, {MAX_FPS:g}], got {fps!r}")
+        self.host, self.requested_port, self.fps = host, port, fps
+        self._server: viser.ViserServer | None = None
+        self._views: dict[int, ClientView] = {}
+        self._current: Track | None = None
+        self._lock = threading.RLock()
+        self._exporter = Exporter()
+
+    # -- lifecycle -----------------------------------------------------------------------
+    def start(self) -> None:
+        """Start the viser server (idempotent)."""
+        with self._lock:
+            if self._server is not None:
+                return
+            server = viser.ViserServer(host=self.host, port=self.requested_port,
+                                       label="Gait explorer", verbose=False)
+            # A side-on first view (refined per walk once it plays), not viser's oblique one.
+            server.initial_camera.up = (0.0, 1.0, 0.0)
+            server.initial_camera.look_at = (0.0, 0.6, 0.0)
+            server.initial_camera.position = (0.0, 0.85, 3.2)
+            server.on_client_connect(self._connect)
+            server.on_client_disconnect(self._disconnect)
+            self._server = server
+
+    def stop(self) -> None:
+        """Stop every playback thread and the servers (idempotent)."""
+        with self._lock:
+            server, self._server = self._server, None
+            views, self._views = list(self._views.values()), {}
+        for view in views:
+            view.close()
+        if server is not None:
+            server.stop()
+        self._exporter.stop()
+
+    @property
+    def running(self) -> bool:
+        return self._server is not None
+
+    @property
+    def port(self) -> int | None:
+        """The port viser is bound to, None when stopped."""
+        server = self._server
+        return None if server is None else server.get_port()
+
+    @property
+    def url(self) -> str | None:
+        """Address of the viewer page, None when stopped."""
+        port = self.port
+        if port is None:
+            return None
+        host = "localhost" if self.host in ("0.0.0.0", "::") else self.host
+        return f"http://{host}:{port}"
+
+    def client_ids(self) -> list[int]:
+        with self._lock:
+            return sorted(self._views)
+
+    def view(self, client_id: int) -> ClientView:
+        """The view of one connected client (KeyError if not connected)."""
+        with self._lock:
+            return self._views[client_id]
+
+    # -- showing -------------------------------------------------------------------------
+    def show(self, result: Any, client_id: int | None = None, *,
+             terrain: Terrain | None = None, model: CompassGait | None = None,
+             footholds: np.ndarray | None = None, title: str | None = None) -> list[int]:
+        """Show a walk to every client (``client_id=None``, also later ones) or to one.
+
+        ``result`` is a ``Simulation`` (or anything with its sample arrays) with
+        ``terrain`` and ``model`` given, or a :class:`VizSource` carrying them. Returns the
+        ids of the clients it was sent to. Raises KeyError for an unknown ``client_id``,
+        RuntimeError when the service is not running and ValueError for a bad walk.
+        """
+        track = Track(walk_from(result, terrain, model, footholds, title))
+        with self._lock:
+            if self._server is None:
+                raise RuntimeError("the 3D view is not running: call VizService.start()")
+            if client_id is None:
+                self._current = track
+                targets = list(self._views.values())
+            else:
+                targets = [self._views[client_id]]
+        for view in targets:
+            view.show(track)
+        return [v.client.client_id for v in targets]
+
+    # -- exports -------------------------------------------------------------------------
+    def export_viser(self, result: Any, *, terrain: Terrain | None = None,
+                     model: CompassGait | None = None, footholds: np.ndarray | None = None,
+                     title: str | None = None, fps: float = EXPORT_FPS) -> bytes:
+        """A ``.viser`` recording of the walk (works whether or not the view is running)."""
+        track = Track(walk_from(result, terrain, model, footholds, title))
+        return self._exporter.viser_bytes(track, fps)
+
+    def export_html(self, result: Any, *, terrain: Terrain | None = None,
+                    model: CompassGait | None = None, footholds: np.ndarray | None = None,
+                    title: str | None = None, fps: float = EXPORT_FPS) -> bytes:
+        """A standalone HTML page that plays the walk offline."""
+        track = Track(walk_from(result, terrain, model, footholds, title))
+        return self._exporter.html_bytes(track, fps)
+
+    # -- clients -------------------------------------------------------------------------
+    def _connect(self, client: viser.ClientHandle) -> None:
+        view = ClientView(client, self.fps)
+        with self._lock:
+            if self._server is None:
+                view.close()
+                return
+            self._views[client.client_id] = view
+            current = self._current
+        if current is not None:
+            view.show(current)
+
+    async def _disconnect(self, client: viser.ClientHandle) -> None:
+        # Async, so it runs on viser's event loop right after the socket closed: the
+        # playback thread stops before it can queue frames for a dead connection.
+        with self._lock:
+            view = self._views.pop(client.client_id, None)
+        if view is not None:
+            view.request_stop()
+            await asyncio.to_thread(view.close)

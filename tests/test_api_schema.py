@@ -1,0 +1,30 @@
+"""Schemathesis against the app's own OpenAPI schema: no 5xx, responses conform.
+
+Bounded so CI stays fast: 25 generated requests per operation, plus the explicit
+examples of the schema. One check is left out, "a schema-valid request must not be
+rejected": some bounds are beyond JSON Schema — ``leg_com_from_foot < leg_length``, a
+start with the hip above the stance foot, ``x_min < x_max``, at most 100 000 samples —
+and their 422s (with the sentence naming the bound) are tested in the other test_api_*
+modules.
+"""
+
+import pytest
+
+pytest.importorskip("schemathesis")
+import schemathesis
+from hypothesis import HealthCheck, settings
+from schemathesis.specs.openapi.checks import positive_data_acceptance
+
+from server import create_app
+from server.settings import Settings
+
+APP = create_app(Settings(job_workers=1, max_active_jobs=64, job_time_limit=5.0,
+                          request_time_limit=10.0))
+schema = schemathesis.openapi.from_asgi("/openapi.json", APP)
+
+
+@schema.parametrize()
+@settings(max_examples=25, deadline=None,
+          suppress_health_check=[HealthCheck.too_slow, HealthCheck.filter_too_much])
+def test_api_conforms_to_its_schema(case):
+    case.call_and_validate(excluded_checks=[positive_data_acceptance])
