@@ -12,6 +12,8 @@ from gaitcore.bezier import (
     step_on_terrain,
 )
 from gaitcore.controller import ConstraintController
+from gaitcore.execute import ExecutedStep, Execution, ExecutionStatus, execute
+from gaitcore.feasibility import IntervalIndex, StepMap, sequence_interval
 from gaitcore.gaits import GAIT_NAMES, HZDGait, hzd_gait
 from gaitcore.impact import Impact, impact_map, impact_matrix, relabel
 from gaitcore.impact_factor import (
@@ -27,6 +29,18 @@ from gaitcore.impact_factor import (
 )
 from gaitcore.limit_cycle import CycleStatus, LimitCycle, find_limit_cycle
 from gaitcore.model import B, CompassGait, from_drake, seed_to_world, to_drake
+from gaitcore.planner import (
+    COSTS,
+    PLANNERS,
+    FootholdRules,
+    Goal,
+    Plan,
+    PlanStatus,
+    Start,
+    plan,
+    viable_speeds,
+)
+from gaitcore.primitives import LibrarySpec, PrimitiveLibrary, build_library
 from gaitcore.simulate import GuardRule, Simulation, Status, StepRecord, simulate
 from gaitcore.terrain import (
     Blocks,
@@ -50,7 +64,9 @@ from gaitcore.zero_dynamics import (
 __version__ = "0.1.0"
 
 __all__ = [
+    "COSTS",
     "GAIT_NAMES",
+    "PLANNERS",
     "AdmissibleInterval",
     "B",
     "BezierConstraint",
@@ -59,27 +75,41 @@ __all__ = [
     "Constraint",
     "ConstraintController",
     "CycleStatus",
+    "ExecutedStep",
+    "Execution",
+    "ExecutionStatus",
     "Flat",
+    "FootholdRules",
     "GaitStatus",
+    "Goal",
     "GuardRule",
     "HZDGait",
     "Impact",
     "ImpactFactor",
+    "IntervalIndex",
+    "LibrarySpec",
     "Limit",
     "LimitCycle",
     "LinearConstraint",
+    "Plan",
+    "PlanStatus",
     "Polyline",
+    "PrimitiveLibrary",
     "RestrictedFixedPoint",
     "Simulation",
     "SingularConstraintError",
     "Slope",
+    "Start",
     "Status",
+    "StepMap",
     "StepPrediction",
     "StepRecord",
     "SteppingStones",
     "Terrain",
     "ZeroDynamics",
     "admissible_interval",
+    "build_library",
+    "execute",
     "feet_configuration",
     "find_limit_cycle",
     "fixed_point",
@@ -90,17 +120,20 @@ __all__ = [
     "impact_map",
     "impact_matrix",
     "make_impact_invariant",
+    "plan",
     "predict_steps",
     "random_blocks",
     "random_stones",
     "relabel",
     "restricted_map",
     "seed_to_world",
+    "sequence_interval",
     "simulate",
     "stairs",
     "step_constraint",
     "step_on_terrain",
     "terrain_from_dict",
     "to_drake",
+    "viable_speeds",
     "zero_dynamics",
 ]

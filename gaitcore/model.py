@@ -82,6 +82,17 @@ class CompassGait:
         return cls(leg_mass=5.0, leg_length=1.0, leg_com_from_foot=0.5,
                    leg_inertia=0.0, hip_mass=10.0, gravity=9.81)
 
+    @classmethod
+    def heavy_hip(cls) -> CompassGait:
+        """Uniform-rod legs (5 kg, 1 m) under a 40 kg hip: the planning examples' walker.
+
+        Its heavy hip keeps the stance foot loaded (``F_n ≥ 0``) over a wider range of
+        speeds than the Goswami walker's, so its motion primitives admit wider intervals
+        of entry speeds and it can climb and descend blocks of a few centimetres.
+        """
+        return cls(leg_mass=5.0, leg_length=1.0, leg_com_from_foot=0.5,
+                   leg_inertia=5.0 / 12.0, hip_mass=40.0, gravity=9.81)
+
     def to_dict(self) -> dict[str, float]:
         return asdict(self)
 
