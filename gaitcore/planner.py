@@ -138,6 +138,11 @@ class _Search:
         self.lengths = library.configurations[:, 0]
         self.heights = library.configurations[:, 1]
         self.risers = np.sort(terrain.risers())
+        # Edges where the contact surface really jumps: the swing foot must pass above them.
+        eps = 1e-9
+        jump = np.abs(terrain.contact_height(self.risers + eps)
+                      - terrain.contact_height(self.risers - eps)) > rules.height_tolerance
+        self.steps = self.risers[jump]
         m = library.model
         self.weight = m.total_mass * m.gravity
         self.l_max = float(self.lengths.max())
@@ -189,8 +194,8 @@ class _Search:
         check = path[..., 0] >= r.min_step_length
         check[:, -1] = False                               # the touchdown itself
         ok = np.all(~check | (ys >= need), axis=1)
-        lo, hi = x + r.min_step_length, float(xs.max())
-        for edge in self.risers[(self.risers > lo) & (self.risers < hi)]:
+        lo, hi = x + r.min_step_length - 1e-9, float(xs.max())
+        for edge in self.steps[(self.steps > lo) & (self.steps < hi)]:
             ok &= self._over_riser(xs, ys, float(edge)) >= self._riser_top(edge) + r.clearance
         return ok
 
