@@ -7,8 +7,13 @@ prints p50/p99 latency, throughput and errors. Requests vary the start slightly 
 no two are the same. A baseline measured in the same run, the direct gaitcore call
 (model + conversion for dynamics, ``simulate`` for the walk), shows the HTTP overhead.
 
+The zero-dynamics row is the gait designer's request (sent on every drag): a quintic
+perturbed per request, 501 grid points, torque/force/friction limits, 8 step times and
+8 phase-portrait curves; its baseline is the same task function called in-process.
+
 Targets on the 2-core reference machine: zero errors; p99 of a 10-step simulation
-≤ 250 ms at 16 clients; /api/dynamics ≥ 500 requests/s.
+≤ 250 ms at 16 clients; /api/dynamics ≥ 500 requests/s; /api/zero-dynamics p50 ≤ 50 ms
+for one client (the round trip of one drag).
 """
 
 from __future__ import annotations
@@ -33,7 +38,7 @@ from gaitcore import CompassGait, Slope, from_drake, simulate
 
 ROOT = Path(__file__).resolve().parents[1]
 #: Per scenario: at most this many requests, and at most this many seconds.
-MAX_REQUESTS = {"dynamics": 3000, "simulate": 400}
+MAX_REQUESTS = {"dynamics": 3000, "simulate": 400, "zero_dynamics": 1500}
 MAX_SECONDS = 20.0
 CLIENTS = (1, 16)
 
@@ -48,6 +53,20 @@ def simulate_body(i: int) -> dict:
             "state": {"convention": "drake", "x": [0.0, 0.0, 0.4 + 1e-6 * (i % 1000), -2.0]}}
 
 
+#: The 'flat' HZD gait's quintic (rounded); requests nudge ϑ_3, as a drag would.
+DESIGN = {"kind": "bezier", "theta0": 1.4587, "thetaf": 1.6828,
+          "coefficients": [-3.1415, -3.2357, -3.3998, -3.7658, -3.2861, -3.4243]}
+SPEEDS = [0.2, 0.3, 0.4, 0.6, 0.8, 1.0, 1.5, 2.0]
+
+
+def zero_dynamics_body(i: int) -> dict:
+    coeffs = list(DESIGN["coefficients"])
+    coeffs[3] += 1e-4 * (i % 200)
+    return {"model": "goswami", "constraint": {**DESIGN, "coefficients": coeffs},
+            "num": 501, "u_max": 40.0, "min_normal_force": 0.0, "mu": 0.6,
+            "step_time_z0": SPEEDS, "portrait_z0": SPEEDS}
+
+
 def _free_port() -> int:
     with socket.socket() as s:
         s.bind(("127.0.0.1", 0))
@@ -57,8 +76,8 @@ def _free_port() -> int:
 def start_server() -> tuple[subprocess.Popen, int]:
     port = _free_port()
     proc = subprocess.Popen([sys.executable, "-m", "server.cli", "serve", "--port", str(port),
-                             "--log-level", "warning"], cwd=ROOT, stdout=subprocess.DEVNULL,
-                            start_new_session=True)
+                             "--no-viz", "--log-level", "warning"], cwd=ROOT,
+                            stdout=subprocess.DEVNULL, start_new_session=True)
     deadline = time.monotonic() + 60
     while time.monotonic() < deadline:
         try:
@@ -125,6 +144,15 @@ def load(port: int, path: str, make_body, clients: int, total: int) -> dict:
             "p99": np.percentile(lat, 99), "rate": lat.size / wall}
 
 
+def _zero_dynamics_direct() -> None:
+    from server.routes.zero_dynamics import analyse_args
+    from server.schemas.zero_dynamics import ZeroDynamicsRequest
+    from server.tasks import run_zero_dynamics
+
+    body = ZeroDynamicsRequest.model_validate_json(json.dumps(zero_dynamics_body(0)))
+    run_zero_dynamics(*analyse_args(body))
+
+
 def baselines() -> dict[str, float]:
     from server.convert import dynamics_result
 
@@ -137,6 +165,7 @@ def baselines() -> dict[str, float]:
                                    repeats=201),
         "simulate": median_seconds(lambda: simulate(model, *start, terrain=slope, steps=10),
                                    repeats=15),
+        "zero_dynamics": median_seconds(_zero_dynamics_direct, repeats=101),
     }
 
 
@@ -146,7 +175,8 @@ def main() -> None:
     rows = []
     try:
         for name, path, make in (("dynamics", "/api/dynamics", dynamics_body),
-                                 ("simulate", "/api/simulate", simulate_body)):
+                                 ("simulate", "/api/simulate", simulate_body),
+                                 ("zero_dynamics", "/api/zero-dynamics", zero_dynamics_body)):
             load(port, path, make, 4, 20)  # warm up
             for clients in CLIENTS:
                 rows.append((name, clients, load(port, path, make, clients,
@@ -154,14 +184,16 @@ def main() -> None:
     finally:
         stop_server(proc)
     print(f"HTTP API on 127.0.0.1, {os.cpu_count()} cores; server and clients share them.")
-    print(f"{'endpoint':<28}{'clients':>8}{'requests':>10}{'errors':>8}{'p50 ms':>9}"
+    print(f"{'endpoint':<31}{'clients':>8}{'requests':>10}{'errors':>8}{'p50 ms':>9}"
           f"{'p99 ms':>9}{'req/s':>9}{'direct ms':>11}")
-    labels = {"dynamics": "POST /api/dynamics", "simulate": "POST /api/simulate (10 steps)"}
+    labels = {"dynamics": "POST /api/dynamics", "simulate": "POST /api/simulate (10 steps)",
+              "zero_dynamics": "POST /api/zero-dynamics (501)"}
     for name, clients, r in rows:
-        print(f"{labels[name]:<28}{clients:>8}{r['n']:>10}{r['errors']:>8}"
+        print(f"{labels[name]:<31}{clients:>8}{r['n']:>10}{r['errors']:>8}"
               f"{r['p50'] * 1e3:>9.2f}{r['p99'] * 1e3:>9.2f}{r['rate']:>9.1f}"
               f"{base[name] * 1e3:>11.3f}")
-    print("direct ms: baseline, the same gaitcore call in this process (median).")
+    print("direct ms: baseline, the same gaitcore call in this process (median; for "
+          "zero-dynamics the whole task, JSON included).")
     print("planning: not benchmarked; no plan endpoint yet.")
     total_errors = sum(r["errors"] for _, _, r in rows)
     print(f"errors: {total_errors}")

@@ -1,7 +1,8 @@
 """Application factory: ``create_app()`` builds the FastAPI app with its routers.
 
 The lifespan starts the worker processes (and warms them up with a one-step walk), the
-result store and the job manager; nothing is computed at import.
+result store, the job manager and the live 3D view; nothing is computed at import. The
+browser UI is mounted at ``/`` after every API route.
 """
 
 from __future__ import annotations
@@ -15,9 +16,21 @@ from fastapi.middleware.cors import CORSMiddleware
 from gaitcore import __version__
 from server.docs import install_docs
 from server.errors import BodyLimit, install_error_handlers
-from server.routes import dynamics, jobs, limit_cycle, meta, results, simulate, terrain
+from server.routes import (
+    constraints,
+    dynamics,
+    jobs,
+    limit_cycle,
+    meta,
+    results,
+    simulate,
+    terrain,
+    zero_dynamics,
+)
 from server.services import Services
 from server.settings import Settings
+from server.ui import install_ui
+from server.viewer import AppViz, viz_router
 
 DESCRIPTION = """Compass-gait dynamics, hybrid simulation, limit cycles and terrain over HTTP.
 
@@ -26,6 +39,11 @@ and converts. Bad input is a 422 whose `message` names the field and its bound. 
 are jobs (`POST /api/jobs/simulate`, `POST /api/jobs/limit-cycle`) with progress as
 server-sent events, cancellation and a time limit. Results are kept for download as JSON
 or CSV (`GET /api/results/{id}.json|.csv`) in a cache bounded by size.
+
+Virtual constraints: `POST /api/constraints/evaluate` samples one, `POST /api/zero-dynamics`
+gives its closed-form zero dynamics, limits and periodic gait; the `vhc` controller walks
+them. A stored walk plays in the live 3D view (`POST /api/viz/show`, viewer at the `url` of
+`GET /api/viz`) or downloads as a recording (`GET /api/viz/export/{id}.viser|.html`).
 """
 
 
@@ -41,12 +59,14 @@ def create_app(settings: Settings | None = None, *,
     if cors_origins is not None:
         settings = Settings(**{**settings.__dict__, "cors_origins": tuple(cors_origins)})
 
+    viz = AppViz(settings)
+
     @asynccontextmanager
     async def lifespan(app: FastAPI) -> AsyncIterator[None]:
-        services = Services.create(settings)
-        await services.start()
-        app.state.services = services
+        services = Services.create(settings, viz)
         try:
+            await services.start()
+            app.state.services = services
             yield
         finally:
             await services.close()
@@ -59,7 +79,10 @@ def create_app(settings: Settings | None = None, *,
                            allow_methods=["GET", "POST", "DELETE"], allow_headers=["*"])
     app.add_middleware(BodyLimit, max_body_bytes=settings.max_body_bytes)
     install_error_handlers(app)
-    for module in (meta, dynamics, simulate, limit_cycle, terrain, jobs, results):
+    for module in (meta, dynamics, constraints, zero_dynamics, simulate, limit_cycle, terrain,
+                   jobs, results):
         app.include_router(module.router, prefix="/api")
+    app.include_router(viz_router(viz, lambda: app.state.services.store), prefix="/api")
     install_docs(app)
+    install_ui(app, settings)
     return app

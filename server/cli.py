@@ -1,5 +1,5 @@
 """The ``gait-explorer`` command line: ``demo`` (a passive walk in the terminal) and
-``serve`` (the HTTP API)."""
+``serve`` (the HTTP API, the browser UI and the live 3D view)."""
 
 from __future__ import annotations
 
@@ -34,10 +34,20 @@ def _serve(args: argparse.Namespace) -> None:
 
     if not 0 <= args.port <= 65535:
         raise ValueError(f"port must lie in [0, 65535], got {args.port}")
-    settings = Settings.from_env(**({"cors_origins": tuple(args.cors_origin)}
-                                    if args.cors_origin else {}))
-    print(f"Gait explorer API on http://{args.host}:{args.port} "
-          f"(docs at http://{args.host}:{args.port}/docs)", flush=True)
+    overrides: dict[str, object] = {}
+    if args.cors_origin:
+        overrides["cors_origins"] = tuple(args.cors_origin)
+    if args.no_viz:
+        overrides["viz_enabled"] = False
+    if args.viz_host is not None:
+        overrides["viz_host"] = args.viz_host
+    if args.viz_port is not None:
+        overrides["viz_port"] = args.viz_port
+    settings = Settings.from_env(**overrides)
+    view = (f"3D view on http://{settings.viz_host}:{settings.viz_port} (or the next free "
+            "port: GET /api/viz)" if settings.viz_enabled else "3D view off")
+    print(f"Gait explorer on http://{args.host}:{args.port} (UI at /, API docs at /docs; "
+          f"{view})", flush=True)
     uvicorn.run(create_app(settings), host=args.host, port=args.port,
                 log_level=args.log_level, timeout_graceful_shutdown=5)
 
@@ -58,6 +68,13 @@ def main(argv: list[str] | None = None) -> None:
     serve.add_argument("--cors-origin", action="append", default=[],
                        help="allow this origin by CORS (repeatable; default: CORS off; "
                             "also GAIT_EXPLORER_CORS_ORIGINS)")
+    serve.add_argument("--no-viz", action="store_true",
+                       help="do not run the live 3D view (also GAIT_EXPLORER_VIZ_ENABLED=0); "
+                            "its exports still work")
+    serve.add_argument("--viz-host", default=None, help="address of the 3D view (default: "
+                                                       "127.0.0.1; GAIT_EXPLORER_VIZ_HOST)")
+    serve.add_argument("--viz-port", type=int, default=None,
+                       help="port of the 3D view (default: 8080; GAIT_EXPLORER_VIZ_PORT)")
     serve.add_argument("--log-level", default="info",
                        choices=["critical", "error", "warning", "info", "debug"])
     serve.set_defaults(run=_serve)

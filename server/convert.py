@@ -21,14 +21,29 @@ from server.schemas.terrain_result import TerrainResult
 
 
 @dataclass(frozen=True, eq=False)
+class WalkContext:
+    """What the 3D view needs besides a walk's samples (which are the table's columns)."""
+
+    model: CompassGait
+    terrain: Terrain
+    footholds: np.ndarray | None = None
+
+
+@dataclass(frozen=True, eq=False)
 class Output:
-    """A stored result: its JSON body, a table for CSV, and a summary for job status."""
+    """A stored result: its JSON body, a table for CSV, and a summary for job status.
+
+    ``walk`` is set for results the 3D view can show: their table has the columns
+    ``t, step, q1, q2, dq1, dq2, energy, stance_foot_x, stance_foot_y``
+    (:mod:`server.viewer`).
+    """
 
     kind: str
     json: bytes
     columns: tuple[str, ...]
     table: np.ndarray
     summary: dict[str, Any] = field(default_factory=dict)
+    walk: WalkContext | None = None
 
     @property
     def nbytes(self) -> int:
@@ -101,7 +116,7 @@ def simulation_output(sim: Simulation, model: CompassGait, terrain: Terrain,
                              sim.stance_foot, pts["hip"], pts["swing_foot"]])
     return Output("simulation", body.__pydantic_serializer__.to_json(body), TRAJECTORY_COLUMNS,
                   table, {"status": sim.status.value, "message": sim.message,
-                          "steps": len(sim.steps)})
+                          "steps": len(sim.steps)}, WalkContext(model, terrain))
 
 
 def limit_cycle_output(cycle: LimitCycle, model: CompassGait, terrain: Terrain,

@@ -103,8 +103,10 @@ async def _http_error(request: Request, exc: HTTPException) -> JSONResponse:
     if exc.status_code == 405:
         # Starlette names only the first route that matched the path; a path served by
         # several routes (GET and DELETE /api/jobs/{id}) allows all of their methods.
+        # Paths outside the schema (the UI's files) keep the Allow they were given.
         allowed = _allowed_methods(request)
-        headers["Allow"] = ", ".join(sorted(allowed))
+        if allowed or "Allow" not in headers:
+            headers["Allow"] = ", ".join(sorted(allowed))
         text = f"method {request.method} not allowed here; allowed: {headers['Allow']}"
     return JSONResponse(error_body(text, text), status_code=exc.status_code,
                         headers=headers or None)
@@ -137,7 +139,8 @@ def install_error_handlers(app: FastAPI) -> None:
     app.add_exception_handler(Exception, _unexpected)
 
 
-_TEXT = {404: "Unknown id", 413: "Request body too large", 422: "Invalid input",
+_TEXT = {404: "Unknown id", 409: "The 3D view is not running", 413: "Request body too large",
+         422: "Invalid input",
          429: "Too many active jobs", 503: "Server busy"}
 
 

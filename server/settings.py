@@ -31,6 +31,11 @@ class Settings:
         job_time_limit: default and largest wall-clock limit of one job [s].
         result_cache_bytes: total size of the stored results (JSON + table); least
             recently used go first.
+        viz_enabled: run the live 3D view (viser, its own port); exports work either way.
+        viz_host, viz_port: where the 3D view listens (port 0: any free port; a taken port
+            moves to the next free one).
+        static_dir: directory of the browser UI served at ``/`` (default: the ``static/``
+            shipped with the package, or the source checkout's).
     """
 
     cors_origins: tuple[str, ...] = ()
@@ -43,6 +48,10 @@ class Settings:
     max_retained_jobs: int = 64
     job_time_limit: float = 300.0
     result_cache_bytes: int = 256 << 20
+    viz_enabled: bool = True
+    viz_host: str = "127.0.0.1"
+    viz_port: int = 8080
+    static_dir: str | None = None
 
     def __post_init__(self) -> None:
         for name in ("max_body_bytes", "compute_workers", "max_pending_requests", "job_workers",
@@ -55,12 +64,17 @@ class Settings:
             if not isinstance(value, (int, float)) or not 0 < value <= 86_400:
                 raise ValueError(f"{name} must be a number of seconds in (0, 86400], "
                                  f"got {value!r}")
+        if (isinstance(self.viz_port, bool) or not isinstance(self.viz_port, int)
+                or not 0 <= self.viz_port <= 65535):
+            raise ValueError(f"viz_port must be an integer in [0, 65535], got {self.viz_port!r}")
+        if not isinstance(self.viz_enabled, bool):
+            raise ValueError(f"viz_enabled must be true or false, got {self.viz_enabled!r}")
         object.__setattr__(self, "cors_origins", tuple(self.cors_origins))
 
     @classmethod
     def from_env(cls, environ: dict[str, str] | None = None, **overrides: object) -> Settings:
-        """Settings from ``GAIT_EXPLORER_<NAME>`` variables (``CORS_ORIGINS`` comma-separated),
-        then ``overrides``."""
+        """Settings from ``GAIT_EXPLORER_<NAME>`` variables (``CORS_ORIGINS`` comma-separated,
+        ``VIZ_ENABLED`` 1/0, true/false, yes/no), then ``overrides``."""
         env = os.environ if environ is None else environ
         values: dict[str, object] = {}
         for f in fields(cls):
@@ -69,6 +83,10 @@ class Settings:
                 continue
             if f.name == "cors_origins":
                 values[f.name] = tuple(o.strip() for o in raw.split(",") if o.strip())
+            elif f.name in ("viz_host", "static_dir"):
+                values[f.name] = raw
+            elif f.name == "viz_enabled":
+                values[f.name] = _flag(ENV_PREFIX + f.name.upper(), raw)
             else:
                 kind = float if f.name.endswith("time_limit") else int
                 try:
@@ -77,3 +95,12 @@ class Settings:
                     raise ValueError(f"{ENV_PREFIX}{f.name.upper()} must be a number, "
                                      f"got {raw!r}") from exc
         return replace(cls(**values), **overrides)  # type: ignore[arg-type]
+
+
+def _flag(name: str, raw: str) -> bool:
+    value = raw.strip().lower()
+    if value in ("1", "true", "yes", "on"):
+        return True
+    if value in ("0", "false", "no", "off"):
+        return False
+    raise ValueError(f"{name} must be 1/0, true/false, yes/no or on/off, got {raw!r}")

@@ -1,7 +1,8 @@
 """The work that runs in worker processes: one gaitcore call, then conversion.
 
-Each task takes plain, picklable arguments (gaitcore objects, a controller factory) and a
-``progress`` callback, and returns an :class:`server.convert.Output`. Progress comes from
+Each task takes plain, picklable arguments (gaitcore objects, a controller factory, a
+start recipe) and a ``progress`` callback, and returns an :class:`server.convert.Output`
+(stored for download), or JSON bytes for the constraint analyses (not stored). Progress comes from
 the simulator's own per-step hook: the controller is wrapped in :class:`_Reporting`,
 whose ``on_step`` the simulator calls at the start of every step (and, through the
 return map, at every return-map evaluation of a limit-cycle search).
@@ -15,8 +16,9 @@ from typing import Any
 
 import numpy as np
 
-from gaitcore import CompassGait, Flat, Terrain, find_limit_cycle, simulate
+from gaitcore import CompassGait, Constraint, Flat, Terrain, find_limit_cycle, hzd_gait, simulate
 from server.convert import Output, limit_cycle_output, simulation_output, terrain_output
+from server.convert_constraints import analyse_zero_dynamics, evaluate_constraint
 
 Progress = Callable[[dict[str, Any]], None]
 
@@ -52,10 +54,18 @@ def _controller(factory: Callable[[CompassGait], Any] | None, model: CompassGait
     return None if factory is None else factory(model)
 
 
-def run_simulation(model: CompassGait, q0: np.ndarray, dq0: np.ndarray, terrain: Terrain,
+Start = tuple[np.ndarray, np.ndarray] | Callable[[CompassGait], tuple[np.ndarray, np.ndarray]]
+
+
+def run_simulation(model: CompassGait, start: Start, terrain: Terrain,
                    controller: Callable[[CompassGait], Any] | None, options: dict[str, Any],
                    result_id: str, progress: Progress | None = None) -> Output:
-    """gaitcore.simulate, reporting progress per step when ``progress`` is given."""
+    """gaitcore.simulate, reporting progress per step when ``progress`` is given.
+
+    ``start`` is ``(q0, dq0)`` or a recipe ``model -> (q0, dq0)``
+    (:class:`server.vhc.OnConstraintStart`).
+    """
+    q0, dq0 = start(model) if callable(start) else start
     ctrl = _controller(controller, model)
     if progress is not None:
         ctrl = _Reporting(ctrl, progress, options["steps"], "steps")
@@ -85,15 +95,30 @@ def run_terrain(terrain: Terrain, x_min: float | None, x_max: float | None, samp
     return terrain_output(terrain, x_min, x_max, samples, result_id)
 
 
+def run_constraint_evaluation(model: CompassGait, constraint: Constraint,
+                              theta_start: float | None, theta_end: float | None, num: int,
+                              progress: Progress | None = None) -> bytes:
+    return evaluate_constraint(model, constraint, theta_start, theta_end, num)
+
+
+def run_zero_dynamics(*args: Any, progress: Progress | None = None) -> bytes:
+    """:func:`server.convert_constraints.analyse_zero_dynamics` (same arguments)."""
+    return analyse_zero_dynamics(*args)
+
+
 def warm_up(progress: Progress | None = None) -> str:
     """Import and run the hot paths once, so a worker's first request is not slow."""
     model = CompassGait.goswami()
     simulate(model, np.array([1.8, -3.6]), np.array([0.4, -2.4]), terrain=Flat(), steps=1,
              sample_dt=0.05)
+    gait = hzd_gait("flat").constraint
+    analyse_zero_dynamics(model, gait, gait, np.array([0.0, 1.0]), {"u_max": 50.0}, 101, 101,
+                          [1.0], [1.0])
     return "ready"
 
 
 TASKS: dict[str, Callable[..., Any]] = {
     "simulate": run_simulation, "limit_cycle": run_limit_cycle, "terrain": run_terrain,
+    "evaluate_constraint": run_constraint_evaluation, "zero_dynamics": run_zero_dynamics,
     "warm_up": warm_up,
 }

@@ -19,7 +19,7 @@ LONG = {"state": START, "terrain": SLOPE, "steps": 10_000, "sample_dt": None}
 
 @pytest.fixture(scope="module")
 def client():
-    settings = Settings(job_workers=2, max_active_jobs=4, max_retained_jobs=8,
+    settings = Settings(job_workers=2, max_active_jobs=4, max_retained_jobs=8, viz_enabled=False,
                         job_time_limit=120.0)
     with TestClient(create_app(settings)) as c:
         yield c
@@ -131,7 +131,7 @@ def test_unknown_job_is_404(client, method, path):
 
 
 def test_active_jobs_are_bounded_and_finished_ones_forgotten():
-    settings = Settings(job_workers=1, max_active_jobs=2, max_retained_jobs=2)
+    settings = Settings(job_workers=1, max_active_jobs=2, max_retained_jobs=2, viz_enabled=False)
     with TestClient(create_app(settings)) as c:
         running = [c.post("/api/jobs/simulate", json=LONG).json() for _ in range(2)]
         r = c.post("/api/jobs/simulate", json=LONG)

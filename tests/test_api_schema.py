@@ -5,7 +5,8 @@ examples of the schema. One check is left out, "a schema-valid request must not 
 rejected": some bounds are beyond JSON Schema — ``leg_com_from_foot < leg_length``, a
 start with the hip above the stance foot, ``x_min < x_max``, at most 100 000 samples —
 and their 422s (with the sentence naming the bound) are tested in the other test_api_*
-modules.
+modules. The live 3D view is off here (its routes answer 409 for show); test_api_viz.py
+covers it running.
 """
 
 import pytest
@@ -18,8 +19,8 @@ from schemathesis.specs.openapi.checks import positive_data_acceptance
 from server import create_app
 from server.settings import Settings
 
-APP = create_app(Settings(job_workers=1, max_active_jobs=64, job_time_limit=5.0,
-                          request_time_limit=10.0))
+APP = create_app(Settings(viz_enabled=False, job_workers=1, max_active_jobs=64,
+                          job_time_limit=5.0, request_time_limit=10.0))
 schema = schemathesis.openapi.from_asgi("/openapi.json", APP)
 
 

@@ -8,11 +8,12 @@ from fastapi.testclient import TestClient
 
 from gaitcore import generate_terrain, random_stones, terrain_from_dict
 from server import create_app
+from server.settings import Settings
 
 
 @pytest.fixture(scope="module")
 def client():
-    with TestClient(create_app()) as c:
+    with TestClient(create_app(Settings(viz_enabled=False))) as c:
         yield c
 
 

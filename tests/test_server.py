@@ -1,6 +1,10 @@
-"""The app itself: meta routes, offline docs, OpenAPI examples, CORS, HTTP errors."""
+"""The app itself: meta routes, offline docs, OpenAPI examples, CORS, HTTP errors,
+settings and packaging."""
 
 import re
+import socket
+import tomllib
+from pathlib import Path
 
 import pytest
 
@@ -9,11 +13,20 @@ from fastapi.testclient import TestClient
 
 from gaitcore import CompassGait, __version__
 from server import create_app
+from server.settings import Settings
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def _free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
 
 
 @pytest.fixture(scope="module")
 def client():
-    with TestClient(create_app()) as c:
+    with TestClient(create_app(Settings(viz_port=_free_port()))) as c:
         yield c
 
 
@@ -61,13 +74,18 @@ def test_every_operation_has_an_example(client):
 
 def test_examples_in_the_schema_succeed(client):
     schema = client.get("/openapi.json").json()
+    walk = client.post("/api/simulate", json={"state": {"q": [1.8, -3.6], "dq": [0.4, -2.4]},
+                                              "steps": 1}).json()["result_id"]
     for path, item in schema["paths"].items():
         for method, op in item.items():
             body = op.get("requestBody")
             if body is None:
                 continue
             for name, example in body["content"]["application/json"]["examples"].items():
-                r = client.request(method, path, json=example["value"])
+                value = example["value"]
+                if path == "/api/viz/show":  # the example names a result to be made first
+                    value = {**value, "result_id": walk}
+                r = client.request(method, path, json=value)
                 assert r.status_code in (200, 202), (path, name, r.text)
 
 
@@ -79,3 +97,26 @@ def test_cors_is_off_by_default_and_configurable():
     with TestClient(create_app(cors_origins=["http://example.test"])) as c:
         r = c.options("/api/dynamics", headers=preflight)
         assert r.headers["access-control-allow-origin"] == "http://example.test"
+
+
+def test_viz_and_ui_settings_from_the_environment():
+    env = {"GAIT_EXPLORER_VIZ_ENABLED": "no", "GAIT_EXPLORER_VIZ_PORT": "0",
+           "GAIT_EXPLORER_VIZ_HOST": "0.0.0.0", "GAIT_EXPLORER_STATIC_DIR": "/srv/ui"}
+    s = Settings.from_env(env)
+    assert (s.viz_enabled, s.viz_port, s.viz_host, s.static_dir) == (False, 0, "0.0.0.0",
+                                                                      "/srv/ui")
+    assert Settings.from_env({}).viz_enabled and Settings.from_env({}).viz_port == 8080
+    with pytest.raises(ValueError, match="GAIT_EXPLORER_VIZ_ENABLED must be 1/0"):
+        Settings.from_env({"GAIT_EXPLORER_VIZ_ENABLED": "maybe"})
+    with pytest.raises(ValueError, match=r"viz_port must be an integer in \[0, 65535\]"):
+        Settings(viz_port=70_000)
+
+
+def test_every_package_is_listed_for_the_wheel():
+    # pyproject lists packages explicitly (to map static/ to server.static): a new
+    # subpackage must be added there, or the wheel would silently leave it out.
+    config = tomllib.loads((ROOT / "pyproject.toml").read_text())["tool"]["setuptools"]
+    on_disk = {".".join(p.parent.relative_to(ROOT).parts)
+               for top in ("gaitcore", "server") for p in (ROOT / top).rglob("__init__.py")}
+    assert set(config["packages"]) == on_disk | {"server.static"}
+    assert config["package-dir"] == {"server.static": "static"}

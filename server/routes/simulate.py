@@ -11,6 +11,7 @@ from server.results import new_id
 from server.schemas.common import build_model
 from server.schemas.simulate import SimulateRequest, SimulateResult
 from server.services import ServicesDep
+from server.vhc import OnConstraintStart, VHCFactory
 
 router = APIRouter(tags=["simulate"])
 
@@ -24,6 +25,21 @@ EXAMPLES = {
                          "state": {"convention": "seed", "q": [1.8, -3.6], "dq": [0.4, -2.4]},
                          "terrain": {"generator": "stairs", "step_height": 0.02,
                                      "up": False}}},
+    "hzd": {"summary": "The 'flat' HZD gait: VHC controller, started on its orbit",
+            "value": {"model": "goswami", "steps": 10, "start": {"on_constraint": True},
+                      "controller": {"kind": "vhc", "constraint": {"kind": "gait",
+                                                                    "name": "flat"},
+                                     "kp": 2500.0, "kd": 100.0}}},
+    "steps": {"summary": "VHC through two designed steps, then the second repeated",
+              "value": {"model": "goswami", "steps": 4, "start": {"on_constraint": True,
+                                                                   "z0": 1.2},
+                        "controller": {"kind": "vhc", "kp": 2500.0, "kd": 100.0,
+                                       "constraints": [
+                                           {"kind": "step", "step_length": 0.3,
+                                            "previous_step_length": 0.25,
+                                            "slope_start": 0.0, "slope_end": 1.5},
+                                           {"kind": "step", "step_length": 0.3,
+                                            "slope_start": 0.0, "slope_end": 1.5}]}}},
 }
 
 
@@ -31,11 +47,17 @@ def simulation_args(body: SimulateRequest, result_id: str) -> tuple[Any, ...]:
     """The arguments of :func:`server.tasks.run_simulation` from a request."""
     with core_input():
         model = build_model(body.model)
-        q0, dq0 = body.state.seed()
         terrain = body.terrain.build()
         controller = body.controller.build(model)
         options = body.core_options()
-    return model, q0, dq0, terrain, controller, options, result_id
+        if body.start is not None:
+            assert isinstance(controller, VHCFactory)  # the request's validator checked
+            start: Any = OnConstraintStart(controller.constraint_for(0),
+                                           controller.constraint_for(1), body.start.z0)
+        else:
+            assert body.state is not None
+            start = body.state.seed()
+    return model, start, terrain, controller, options, result_id
 
 
 @router.post("/simulate", response_model=SimulateResult,

@@ -34,11 +34,25 @@ class GuardRuleSpec(Request):
         return GuardRule(**self.model_dump())
 
 
+class ConstraintStart(Request):
+    """Start on the VHC controller's first constraint at its θ0: ``q = Φ(θ0)``,
+    ``q̇ = Φ'(θ0) √z0`` — for an impact-invariant (HZD) gait, a start on its orbit."""
+
+    on_constraint: Literal[True]
+    z0: float | None = Field(None, gt=0.0, le=1e4,
+                             description="θ̇0² [rad²/s²]; default: the restricted fixed point "
+                                         "Z* of the first constraint (then the second)")
+
+
 class SimulateRequest(Request):
-    """A walk from ``state`` for up to ``steps`` foot strikes (gaitcore.simulate)."""
+    """A walk from ``state`` (or ``start``) for up to ``steps`` foot strikes
+    (gaitcore.simulate)."""
 
     model: ModelSpec = "goswami"
-    state: State = Field(description="initial state, usually just after an impact")
+    state: State | None = Field(None, description="initial state, usually just after an "
+                                                  "impact; give this or start")
+    start: ConstraintStart | None = Field(
+        None, description="or start on the first constraint of a 'vhc' controller")
     terrain: TerrainSpec = Field(default_factory=lambda: FlatTerrain(kind="flat"))
     controller: ControllerSpec = Field(default_factory=lambda: PassiveController(kind="passive"))
     steps: int = Field(10, ge=1, le=SYNC_MAX_STEPS,
@@ -60,6 +74,15 @@ class SimulateRequest(Request):
     @property
     def effective_t_max(self) -> float:
         return min(MAX_TIME, 10.0 * self.steps) if self.t_max is None else self.t_max
+
+    @model_validator(mode="after")
+    def _one_start(self) -> SimulateRequest:
+        if (self.state is None) == (self.start is None):
+            raise ValueError("give exactly one of state and start")
+        if self.start is not None and self.controller.kind != "vhc":
+            raise ValueError("start.on_constraint needs a controller of kind 'vhc' (the "
+                             "constraint to start on)")
+        return self
 
     @model_validator(mode="after")
     def _bounded_samples(self) -> SimulateRequest:

@@ -1,0 +1,114 @@
+// The gait explorer's page: wires the panels to the scenario (state.js) and the server
+// (api.js). Static files only; every number shown comes from the HTTP API.
+
+import * as api from "./js/api.js";
+import { $, download, setStatus } from "./js/dom.js";
+import { Designer } from "./js/designer.js";
+import { LimitCycle } from "./js/limitcycle.js";
+import { ModelPanel } from "./js/model.js";
+import { Planner } from "./js/plan.js";
+import { Simulate } from "./js/simulate.js";
+import { Store, decodeHash, defaultScenario, parseScenario } from "./js/state.js";
+import { VizView } from "./js/viz.js";
+
+const TABS = ["design", "simulate", "cycle", "plan"];
+/** Views that show the 3D walk. */
+const WITH_VIZ = new Set(["simulate", "plan"]);
+
+function selectTab(store, tab, { focus = false } = {}) {
+  if (!TABS.includes(tab)) tab = "design";
+  for (const t of TABS) {
+    const button = $(`#tab-${t}`), view = $(`#view-${t}`);
+    const on = t === tab;
+    button.setAttribute("aria-selected", String(on));
+    button.tabIndex = on ? 0 : -1;
+    view.hidden = !on;
+  }
+  $("#viz-panel").hidden = !WITH_VIZ.has(tab);
+  document.body.dataset.tab = tab;
+  if (focus) $(`#tab-${tab}`).focus();
+  if (store.s.tab !== tab) store.update((s) => { s.tab = tab; });
+}
+
+function wireTabs(store) {
+  for (const t of TABS) $(`#tab-${t}`).addEventListener("click", () => selectTab(store, t));
+  $(".tabs").addEventListener("keydown", (e) => {
+    const i = TABS.indexOf(store.s.tab);
+    const next = { ArrowRight: i + 1, ArrowLeft: i - 1, Home: 0, End: TABS.length - 1 }[e.key];
+    if (next === undefined) return;
+    e.preventDefault();
+    selectTab(store, TABS[(next + TABS.length) % TABS.length], { focus: true });
+  });
+}
+
+function wireScenario(store, panels) {
+  const status = $("#app-status");
+  $("#scenario-export").addEventListener("click", () => {
+    download("gait-explorer-scenario.json", JSON.stringify(store.s, null, 2));
+  });
+  $("#scenario-import").addEventListener("change", async (e) => {
+    const file = e.target.files[0];
+    e.target.value = "";
+    if (!file) return;
+    try {
+      applyScenario(store, panels, parseScenario(JSON.parse(await file.text())));
+      setStatus(status, `Imported ${file.name}.`, "ok");
+    } catch (err) {
+      setStatus(status, `Cannot import ${file.name}: ${err.message}`, "error");
+    }
+  });
+  $("#scenario-reset").addEventListener("click", () => applyScenario(store, panels, defaultScenario()));
+  window.addEventListener("hashchange", () => {
+    const s = decodeHash(location.hash);
+    if (s && JSON.stringify(s) !== JSON.stringify(store.s)) applyScenario(store, panels, s);
+  });
+}
+
+async function applyScenario(store, panels, scenario) {
+  store.replace(scenario);
+  panels.model.load(scenario.model);
+  await panels.designer.start();
+  panels.simulate.load();
+  panels.cycle.load();
+  panels.plan.load();
+  selectTab(store, scenario.tab);
+}
+
+async function main() {
+  const params = new URLSearchParams(location.search);
+  if (params.get("api")) api.setBase(params.get("api"));
+  const store = new Store(decodeHash(location.hash) || defaultScenario());
+  const status = $("#app-status");
+  window.gaitExplorer = { store };
+  try {
+    await api.loadOpenApi();
+    const version = await api.get("/api/version");
+    $("#server-version").textContent = `gaitcore ${version.version}`;
+  } catch (err) {
+    setStatus(status, `Cannot talk to the gait explorer server: ${err.message}`, "error");
+    return;
+  }
+  wireTabs(store);
+  selectTab(store, store.s.tab);
+  const viz = new VizView($("#viz-panel"));
+  const model = new ModelPanel($("#model-panel"), store);
+  const designer = new Designer($("#view-design"), store, model);
+  const simulate = new Simulate($("#view-simulate"), store, model, designer, viz);
+  const cycle = new LimitCycle($("#view-cycle"), store, model, designer, simulate);
+  const plan = new Planner($("#view-plan"), store, model, viz);
+  const panels = { model, designer, simulate, cycle, plan };
+  window.gaitExplorer.panels = panels;
+  await model.init();
+  await Promise.all([viz.init(), designer.init()]);
+  simulate.init();
+  cycle.init();
+  plan.init();
+  wireScenario(store, panels);
+  store.writeUrl();
+  document.body.dataset.ready = "true";
+}
+
+main().catch((err) => {
+  console.error(err);
+  setStatus($("#app-status"), `The page failed to start: ${err.message}`, "error");
+});

@@ -1,0 +1,207 @@
+// Simulate: a terrain, a start and a controller (passive, or the VHC controller holding the
+// designed gait) → POST /api/simulate (or a job for long walks) → the walk plays in the 3D
+// view; energy and θ̇ plots, a step table, the status and why a fall happened, downloads.
+
+import * as api from "./api.js";
+import { el, field, fmt, setStatus, showFieldErrors } from "./dom.js";
+import { JobProgress } from "./jobs.js";
+import { linePlot } from "./plots.js";
+import { ProfileView, TerrainForm, generate } from "./terrain.js";
+
+/** Synchronous POST /api/simulate takes at most this many steps (SimulateRequest.steps). */
+function syncMaxSteps() {
+  return api.loadedSchemas().SimulateRequest?.properties?.steps?.maximum ?? 100;
+}
+
+export class Simulate extends EventTarget {
+  constructor(root, store, model, designer, viz) {
+    super();
+    Object.assign(this, { root, store, model, designer, viz });
+    this.result = null;
+  }
+
+  init() {
+    const s = this.store.s.simulate;
+    const r = this.root;
+    r.append(el("h2", { class: "visually-hidden", text: "Simulate" }));
+    const terrainBox = el("div", { class: "card" });
+    this.terrain = new TerrainForm(terrainBox, { prefix: "sim", initial: s.terrain });
+    this.profile = new ProfileView(el("div", { class: "plot profile-host" }), { label: "terrain profile" });
+    terrainBox.append(this.profile.node);
+    this.terrain.addEventListener("changed", () => {
+      this.store.update((sc) => { sc.simulate.terrain = this.terrain.value(); });
+      this.drawTerrain();
+    });
+
+    this.vhcAvailable = api.schemaKinds("Controller").includes("vhc");
+    const f = (this.f = {
+      controller: field({ id: "sim-controller", label: "Controller", value: s.controller.kind,
+                          options: [["passive", "passive (no hip torque)"],
+                                    ["vhc", `VHC: hold the designed gait${this.vhcAvailable ? "" : " — not available on this server"}`]],
+                          onChange: () => this._read() }),
+      kp: field({ id: "sim-kp", name: "kp", label: "k_p", unit: "1/s²", value: s.controller.kp, min: 0, onChange: () => this._read() }),
+      kd: field({ id: "sim-kd", name: "kd", label: "k_d", unit: "1/s", value: s.controller.kd, min: 0, onChange: () => this._read() }),
+      u_max: field({ id: "sim-umax", name: "u_max", label: "Torque limit", unit: "N·m", value: s.controller.u_max ?? "",
+                     optional: true, hint: "empty: none", onChange: () => this._read() }),
+      z0: field({ id: "sim-z0", name: "z0", label: "Entry speed θ̇0²", unit: "rad²/s²", value: s.start.z0 ?? "", optional: true,
+                  hint: "on the constraint at θ0; empty: the fixed point Z*", onChange: () => this._read() }),
+      x: field({ id: "sim-drake", name: "x", label: "Start state [θ_st, θ_sw, θ̇_st, θ̇_sw]", type: "text",
+                 value: s.start.drake.join(", "), hint: "Drake's convention, rad and rad/s, just after a foot strike",
+                 onChange: () => this._read() }),
+      steps: field({ id: "sim-steps", name: "steps", label: "Steps", value: s.steps, min: 1, max: 10000, step: 1,
+                     hint: `more than ${syncMaxSteps()} run as a job`, onChange: () => this._read() }),
+    });
+    f.controller.input.querySelector('option[value="vhc"]').disabled = !this.vhcAvailable;
+    f.x.root.classList.add("wide");
+    this.vhcFields = el("div", { class: "field-grid" }, f.kp.root, f.kd.root, f.u_max.root, f.z0.root);
+    this.passiveFields = el("div", { class: "field-grid" }, f.x.root);
+    this.runButton = el("button", { type: "button", id: "sim-run", text: "Run simulation", onclick: () => this.run() });
+    this.job = new JobProgress("simulation");
+    this.status = el("p", { class: "status", id: "sim-status", role: "status", "aria-live": "polite", hidden: true });
+    this.downloads = el("div", { class: "actions", id: "sim-downloads", hidden: true });
+    this.plots = { energy: el("div", { class: "plot", id: "plot-energy" }), rates: el("div", { class: "plot", id: "plot-rates" }) };
+    this.table = el("table", { id: "step-table", class: "steps" });
+    r.append(
+      el("div", { class: "run-bar" }, this.runButton, this.status, this.downloads), this.job.root,
+      el("div", { class: "settings-grid" },
+        el("div", { class: "card" }, el("h3", { text: "Start and controller" }),
+          el("div", { class: "field-grid" }, f.controller.root, f.steps.root), this.vhcFields, this.passiveFields),
+        terrainBox),
+      el("div", { class: "plot-grid" },
+        el("figure", { class: "card" }, el("figcaption", { text: "Total mechanical energy" }), this.plots.energy),
+        el("figure", { class: "card" }, el("figcaption", { text: "Joint rates" }), this.plots.rates)),
+      el("div", { class: "card table-wrap" }, el("h3", { text: "Steps" }), this.table));
+    this.energyPlot = linePlot(this.plots.energy, { x: { label: "t", unit: "s" }, y: { label: "E", unit: "J" },
+                                                    series: [{ label: "energy" }] });
+    this.ratePlot = linePlot(this.plots.rates, { x: { label: "t", unit: "s" }, y: { label: "rate", unit: "rad/s" },
+                                                 series: [{ label: "θ̇ = q̇1 (stance)" }, { label: "q̇2 (swing, relative)" }] });
+    this._toggle();
+    this.drawTerrain();
+  }
+
+  load() {
+    const s = this.store.s.simulate, f = this.f;
+    this.terrain.set(s.terrain);
+    f.controller.input.value = s.controller.kind;
+    f.kp.input.value = s.controller.kp;
+    f.kd.input.value = s.controller.kd;
+    f.u_max.input.value = s.controller.u_max ?? "";
+    f.z0.input.value = s.start.z0 ?? "";
+    f.x.input.value = s.start.drake.join(", ");
+    f.steps.input.value = s.steps;
+    this._toggle();
+    this.drawTerrain();
+  }
+
+  _toggle() {
+    const vhc = this.f.controller.input.value === "vhc";
+    this.vhcFields.hidden = !vhc;
+    this.passiveFields.hidden = vhc;
+  }
+
+  _read() {
+    const f = this.f;
+    this._toggle();
+    this.store.update((sc) => {
+      const s = sc.simulate;
+      s.controller = { kind: f.controller.input.value, kp: f.kp.value(), kd: f.kd.value(), u_max: f.u_max.value() };
+      s.start = { z0: f.z0.value(), drake: f.x.value().split(/[\s,]+/).filter(Boolean).map(Number) };
+      s.steps = f.steps.value();
+    });
+  }
+
+  async drawTerrain() {
+    try {
+      this.terrain.clearErrors();
+      this.course = await generate(this.terrain.value(), this.profile);
+    } catch (err) {
+      if (err instanceof api.ApiError && err.status === 422) this.terrain.showError(err);
+      else setStatus(this.terrain.status, err.message, "error");
+    }
+  }
+
+  request() {
+    const s = this.store.s.simulate;
+    const body = { model: this.model.spec(), terrain: s.terrain, steps: s.steps };
+    if (s.controller.kind === "vhc") {
+      body.controller = { kind: "vhc", constraint: this.designer.constraint(), kp: s.controller.kp, kd: s.controller.kd };
+      if (s.controller.u_max !== null) body.controller.u_max = s.controller.u_max;
+      body.start = { on_constraint: true };
+      if (s.start.z0 !== null) body.start.z0 = s.start.z0;
+    } else {
+      body.controller = { kind: "passive" };
+      body.state = { convention: "drake", x: s.start.drake };
+    }
+    return body;
+  }
+
+  async run() {
+    const body = this.request();
+    const asJob = body.steps > syncMaxSteps();
+    if (asJob) body.sample_dt = null;
+    for (const k of Object.keys(this.f)) this.f[k].setError(null);
+    this.terrain.clearErrors();
+    setStatus(this.status, asJob ? "Running as a job…" : "Simulating…", "info");
+    this.runButton.disabled = true;
+    this.root.dataset.state = "running";
+    try {
+      let result;
+      if (asJob) {
+        const { job, result: stored } = await this.job.run("/api/jobs/simulate", body);
+        if (!stored) {
+          setStatus(this.status, `Job ${job.status}: ${job.message}`, job.status === "cancelled" ? "warn" : "error");
+          this.root.dataset.state = job.status;
+          return;
+        }
+        result = stored;
+      } else {
+        result = await api.post("/api/simulate", body);
+      }
+      this.show(result);
+      await this.viz.show(result.result_id);
+    } catch (err) {
+      this.root.dataset.state = "error";
+      if (err instanceof api.ApiError && err.status === 422) this._placeError(err);
+      else setStatus(this.status, err.message, "error");
+    } finally {
+      this.runButton.disabled = false;
+    }
+  }
+
+  _placeError(err) {
+    const fields = { kp: this.f.kp, kd: this.f.kd, u_max: this.f.u_max, z0: this.f.z0, x: this.f.x, steps: this.f.steps };
+    const items = err.items;
+    if (items.some((i) => (i.loc || []).includes("terrain"))) this.terrain.showError(err);
+    if (items.some((i) => (i.loc || []).includes("model"))) {
+      setStatus(this.status, `${err.message} (see the walker's parameters)`, "error");
+      return;
+    }
+    showFieldErrors(err, fields, this.status);
+  }
+
+  show(result) {
+    this.result = result;
+    const ok = result.ok;
+    setStatus(this.status, `${ok ? "Walked" : "Stopped"}: ${result.message} (status ${result.status}).`, ok ? "ok" : "warn");
+    this.root.dataset.state = result.status;
+    const tr = result.trajectory;
+    this.energyPlot.setData(tr.t, [tr.energy]);
+    this.ratePlot.setData(tr.t, [tr.dq.map((d) => d[0]), tr.dq.map((d) => d[1])]);
+    this._table(result.steps);
+    this.downloads.replaceChildren(
+      el("a", { class: "button secondary", href: api.resultUrl(result.result_id, "csv"), download: "", text: "Samples (CSV)" }),
+      el("a", { class: "button secondary", href: api.resultUrl(result.result_id, "json"), download: "", text: "Result (JSON)" }));
+    this.downloads.hidden = false;
+    this.dispatchEvent(new CustomEvent("result", { detail: result }));
+  }
+
+  _table(steps) {
+    const head = el("tr", {}, ["#", "t impact [s]", "duration [s]", "step length [m]", "Δx [m]", "Δy [m]",
+                               "θ̇⁺ [rad/s]", "energy lost [J]"].map((t) => el("th", { scope: "col", text: t })));
+    const rows = steps.map((s) => el("tr", {}, [s.index, fmt(s.t_impact, 5), fmt(s.duration, 5), fmt(s.step_length, 5),
+                                                fmt(s.step_dx, 4), fmt(s.step_dy, 4), fmt(s.dq_post[0], 5), fmt(s.energy_lost, 4)]
+      .map((v) => el("td", { text: v }))));
+    const caption = el("caption", { text: steps.length ? `${steps.length} foot strikes` : "no foot strike" });
+    this.table.replaceChildren(caption, el("thead", {}, head), el("tbody", {}, rows));
+  }
+}
