@@ -11,11 +11,14 @@ Run: ``python benchmarks/bench_zero_dynamics.py`` (medians of several repeats).
 
 from __future__ import annotations
 
-import statistics
-import time
+import sys
+from pathlib import Path
 
 import numpy as np
 from scipy.integrate import solve_ivp
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from _timing import median_seconds
 
 from gaitcore.gaits import hzd_gait
 from gaitcore.impact_factor import predict_steps
@@ -24,12 +27,7 @@ from gaitcore.zero_dynamics import admissible_interval, alpha_beta_gamma, zero_d
 
 
 def median_time(fn, repeats: int) -> float:
-    times = []
-    for _ in range(repeats):
-        t0 = time.perf_counter()
-        fn()
-        times.append(time.perf_counter() - t0)
-    return statistics.median(times)
+    return median_seconds(fn, repeats=repeats, warmup=0)
 
 
 def ode_end_speed(model, curve, z0: float) -> float:

@@ -393,18 +393,27 @@ def _key(x: float, config: int, z: float, z_resolution: float) -> tuple[int, int
     return round(x * 1e4), int(config), round(math.log(z) / z_resolution)
 
 
+def _stop(search: _Search, tree: _Tree, i: int, expanded: int, max_nodes: int,
+          deadline: float) -> PlanStatus | None:
+    """Why the search ends at node ``i`` (goal reached, a limit hit), or None to go on."""
+    if search.reached(tree.x[i], tree.depth[i]):
+        return PlanStatus.SUCCESS
+    if expanded >= max_nodes:
+        return PlanStatus.NODE_LIMIT
+    if expanded % 64 == 0 and time.perf_counter() > deadline:
+        return PlanStatus.TIME_LIMIT
+    return None
+
+
 def _greedy(search: _Search, tree: _Tree, planner: str, max_nodes: int, deadline: float,
             z_resolution: float, weight: float) -> tuple[int | None, int, PlanStatus]:
     """[MU13]'s depth-first search: most progress first, back-track from dead ends."""
     stack, seen, expanded = [0], set(), 0
     while stack:
         i = stack.pop()
-        if search.reached(tree.x[i], tree.depth[i]):
-            return i, expanded, PlanStatus.SUCCESS
-        if expanded >= max_nodes:
-            return None, expanded, PlanStatus.NODE_LIMIT
-        if expanded % 64 == 0 and time.perf_counter() > deadline:
-            return None, expanded, PlanStatus.TIME_LIMIT
+        stop = _stop(search, tree, i, expanded, max_nodes, deadline)
+        if stop is not None:
+            return (i if stop is PlanStatus.SUCCESS else None), expanded, stop
         expanded += 1
         ch = search.children(tree.x[i], tree.h[i], tree.config[i], tree.z[i])
         if ch is None:
@@ -434,12 +443,9 @@ def _best_first(search: _Search, tree: _Tree, planner: str, max_nodes: int, dead
     expanded, counter = 0, 0
     while heap:
         _, _, i = heapq.heappop(heap)
-        if search.reached(tree.x[i], tree.depth[i]):
-            return i, expanded, PlanStatus.SUCCESS
-        if expanded >= max_nodes:
-            return None, expanded, PlanStatus.NODE_LIMIT
-        if expanded % 64 == 0 and time.perf_counter() > deadline:
-            return None, expanded, PlanStatus.TIME_LIMIT
+        stop = _stop(search, tree, i, expanded, max_nodes, deadline)
+        if stop is not None:
+            return (i if stop is PlanStatus.SUCCESS else None), expanded, stop
         expanded += 1
         ch = search.children(tree.x[i], tree.h[i], tree.config[i], tree.z[i])
         if ch is None:
