@@ -1,29 +1,41 @@
 # syntax=docker/dockerfile:1
 # The gait explorer: the REST API and browser UI on :8000, the live 3D view on :8080.
+#   docker build -t gait-explorer .
+#   docker run --rm -p 8000:8000 -p 8080:8080 gait-explorer
+# tests/test_install.py runs this file's python and pip steps in a fresh virtual
+# environment and lints it with hadolint.
 FROM python:3.11-slim
 
 ENV PYTHONDONTWRITEBYTECODE=1 \
     PYTHONUNBUFFERED=1 \
-    PIP_NO_CACHE_DIR=1
+    PIP_NO_CACHE_DIR=1 \
+    PIP_DISABLE_PIP_VERSION_CHECK=1
 
-WORKDIR /app
+WORKDIR /src
 
-# Dependencies first, so that code changes do not reinstall them.
-COPY pyproject.toml README.md ./
-RUN python - <<'PY' > /tmp/requirements.txt
-import tomllib
-print("\n".join(tomllib.load(open("pyproject.toml", "rb"))["project"]["dependencies"]))
-PY
-RUN pip install -r /tmp/requirements.txt
+# Dependencies first, read from pyproject.toml alone, so that code changes do not
+# reinstall them.
+COPY pyproject.toml ./
+RUN python -c 'import tomllib; print("\n".join(tomllib.load(open("pyproject.toml", "rb"))["project"]["dependencies"]))' > /tmp/requirements.txt \
+    && pip install -r /tmp/requirements.txt
 
+# Then the package: a wheel (the browser UI in static/ goes in as server/static), installed
+# without dependencies; the sources are not kept in the image.
+COPY README.md ./
 COPY gaitcore ./gaitcore
 COPY server ./server
 COPY static ./static
-RUN pip install --no-deps . && useradd --create-home --uid 10001 explorer
-USER explorer
+RUN pip wheel --no-deps --wheel-dir /tmp/wheels . \
+    && pip install --no-deps /tmp/wheels/*.whl \
+    && rm -rf /tmp/wheels /tmp/requirements.txt /src \
+    && useradd --create-home --uid 10001 explorer
+
+USER 10001
+WORKDIR /home/explorer
 
 EXPOSE 8000 8080
 HEALTHCHECK --interval=30s --timeout=5s --start-period=30s --retries=3 \
-    CMD python -c "import urllib.request, sys; sys.exit(urllib.request.urlopen('http://127.0.0.1:8000/api/health', timeout=4).status != 200)"
+    CMD ["python", "-c", "import sys, urllib.request; sys.exit(urllib.request.urlopen('http://127.0.0.1:8000/api/health', timeout=4).status != 200)"]
 
+# Both servers bind every interface inside the container; publish the ports with -p.
 CMD ["gait-explorer", "serve", "--host", "0.0.0.0", "--port", "8000", "--viz-host", "0.0.0.0", "--viz-port", "8080"]

@@ -3,6 +3,19 @@
 The public API is what this module re-exports; see the README for a tour.
 """
 
+from gaitcore.analysis import (
+    Basin,
+    BifurcationDiagram,
+    PeriodDoubling,
+    PeriodOneBranch,
+    basin_of_attraction,
+    bifurcation_diagram,
+    doubling_from_diagram,
+    doubling_from_eigenvalues,
+    period_one_branch,
+    shape_interval_widths,
+)
+from gaitcore.batch import BatchSimulation, simulate_batch
 from gaitcore.bezier import (
     BezierConstraint,
     Constraint,
@@ -42,6 +55,7 @@ from gaitcore.planner import (
 )
 from gaitcore.primitives import LibrarySpec, PrimitiveLibrary, build_library
 from gaitcore.simulate import GuardRule, Simulation, Status, StepRecord, simulate
+from gaitcore.sweep import SweepResult, SweepStatus, expand_grid, sweep
 from gaitcore.terrain import (
     Blocks,
     Flat,
@@ -69,7 +83,10 @@ __all__ = [
     "PLANNERS",
     "AdmissibleInterval",
     "B",
+    "Basin",
+    "BatchSimulation",
     "BezierConstraint",
+    "BifurcationDiagram",
     "Blocks",
     "CompassGait",
     "Constraint",
@@ -91,6 +108,8 @@ __all__ = [
     "Limit",
     "LimitCycle",
     "LinearConstraint",
+    "PeriodDoubling",
+    "PeriodOneBranch",
     "Plan",
     "PlanStatus",
     "Polyline",
@@ -105,11 +124,18 @@ __all__ = [
     "StepPrediction",
     "StepRecord",
     "SteppingStones",
+    "SweepResult",
+    "SweepStatus",
     "Terrain",
     "ZeroDynamics",
     "admissible_interval",
+    "basin_of_attraction",
+    "bifurcation_diagram",
     "build_library",
+    "doubling_from_diagram",
+    "doubling_from_eigenvalues",
     "execute",
+    "expand_grid",
     "feet_configuration",
     "find_limit_cycle",
     "fixed_point",
@@ -120,6 +146,7 @@ __all__ = [
     "impact_map",
     "impact_matrix",
     "make_impact_invariant",
+    "period_one_branch",
     "plan",
     "predict_steps",
     "random_blocks",
@@ -128,10 +155,13 @@ __all__ = [
     "restricted_map",
     "seed_to_world",
     "sequence_interval",
+    "shape_interval_widths",
     "simulate",
+    "simulate_batch",
     "stairs",
     "step_constraint",
     "step_on_terrain",
+    "sweep",
     "terrain_from_dict",
     "to_drake",
     "viable_speeds",

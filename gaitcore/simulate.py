@@ -17,6 +17,7 @@ from dataclasses import dataclass
 
 import numpy as np
 from scipy.integrate import solve_ivp
+from scipy.optimize import brentq
 
 from gaitcore.impact import impact_map
 from gaitcore.model import CompassGait
@@ -154,6 +155,18 @@ class _StepEnd:
         fx, fy = self.swing_foot(x)
         return fy - float(self.terrain.contact_height(fx))
 
+    def guard_rate(self, x: np.ndarray) -> float:
+        """``d(guard)/dt``: of the clearance, or of the distance behind the guard line,
+        whichever :meth:`guard` takes."""
+        q1, q12 = x[0], x[0] + x[1]
+        w1, w12 = x[2], x[2] + x[3]
+        vx = self.l * (math.sin(q1) * w1 + math.sin(q12) * w12)
+        vy = self.l * (math.cos(q1) * w1 + math.cos(q12) * w12)
+        fx, _ = self.swing_foot(x)
+        if self.clearance(x) >= self.foot[0] + self.rule.min_step_length - fx:
+            return vy - float(self.terrain.slope(fx)) * vx
+        return -vx
+
     def guard(self, t: float, x: np.ndarray) -> float:
         fx, _ = self.swing_foot(x)
         behind = self.foot[0] + self.rule.min_step_length - fx
@@ -251,24 +264,22 @@ def simulate(model: CompassGait, q0: np.ndarray, dq0: np.ndarray, *,
         if hasattr(controller, "on_step"):
             controller.on_step(k, t, q, dq)
         ends = _StepEnd(model, terrain, foot, rule)
-        sol = _swing(rhs, t, t_max, np.concatenate([q, dq]), ends, log, k, foot,
+        end = _swing(rhs, t, t_max, np.concatenate([q, dq]), ends, log, k, foot,
                      dict(method=method, rtol=rtol, atol=atol), sample_dt)
-        if sol.status == -1:
-            status, message = Status.INTEGRATION_FAILED, f"step {k}: {sol.message}"
+        if end.which == _FAILED:
+            status, message = Status.INTEGRATION_FAILED, f"step {k}: {end.message}"
             break
-        if not any(len(e) for e in sol.t_events):
-            t, q, dq = float(sol.t[-1]), sol.y[:2, -1], sol.y[2:, -1]
+        t, x = end.t, end.x
+        q, dq = x[:2], x[2:]
+        if end.which == _TIME:
             status, message = Status.TIME_LIMIT, f"reached t_max = {t_max} s during step {k}"
             break
-        which = int(np.argmin([e[0] if len(e) else np.inf for e in sol.t_events]))
-        t = float(sol.t_events[which][0])
-        x = sol.y_events[which][0]
-        q, dq = x[:2], x[2:]
+        which = end.which
         log.add(np.array([t]), x[:, None], k, foot)
-        if which == 1:
+        if which == _FALL:
             status, message = Status.FELL, _fall_message(model, ends, x, k, rule)
             break
-        if which == 2:
+        if which == _BACKWARDS:
             status = Status.WALKED_BACKWARDS
             message = (f"step {k}: the stance leg stopped at q1 = {x[0]:.4f} rad and began "
                        "to rotate backwards; the walker had too little energy to vault over")
@@ -306,20 +317,79 @@ def _grid(t0: float, t1: float, dt: float) -> np.ndarray:
     return np.append(ts[ts < t1], t1)
 
 
+_GUARD, _FALL, _BACKWARDS, _DIP = range(4)
+_TIME, _FAILED = -1, -2
+
+
+@dataclass(frozen=True, eq=False)
+class _SwingEnd:
+    """How one swing phase ended: an event index (or time limit / failure), when, where."""
+
+    which: int
+    t: float
+    x: np.ndarray
+    message: str = ""
+
+
 def _swing(rhs, t: float, t_max: float, x: np.ndarray, ends: _StepEnd, log: _Log, k: int,
-           foot: np.ndarray, options: dict, sample_dt: float | None):
-    """Integrate one swing phase until an event or ``t_max``, in bounded chunks."""
+           foot: np.ndarray, options: dict, sample_dt: float | None) -> _SwingEnd:
+    """Integrate one swing phase until an event or ``t_max``, in bounded chunks.
+
+    The integrator looks at the guard only at the ends of its steps, so a swing foot that
+    dips into the ground and out again within one step would go unseen. A fourth event
+    stops at every local minimum of the guard function: if the guard is
+    negative there, the crossing before it is found by Brent's method on re-integrated
+    states; if not, integration resumes from the minimum.
+    """
+    ignore_until = -math.inf
     while True:
         t_end = min(t_max, t + _CHUNK)
         t_eval = None if sample_dt is None else _grid(t, t_end, sample_dt)
-        sol = solve_ivp(rhs, (t, t_end), x, events=ends.events, t_eval=t_eval, **options)
-        done = sol.status != 0 or t_end >= t_max
+        events = [*ends.events, _dip_event(ends, ignore_until)]
+        sol = solve_ivp(rhs, (t, t_end), x, events=events, t_eval=t_eval, **options)
+        if sol.status == -1:
+            return _SwingEnd(_FAILED, t, x, sol.message)
+        hit = [e[0] if len(e) else np.inf for e in sol.t_events]
+        which = int(np.argmin(hit)) if sol.status == 1 else _TIME
+        done = which != _TIME or t_end >= t_max
         if sample_dt is not None:
             n = sol.t.size if done else sol.t.size - 1  # t_end starts the next chunk
             log.add(sol.t[:n], sol.y[:, :n], k, foot)
-        if done:
-            return sol
-        t, x = t_end, sol.y[:, -1]
+        if which == _TIME:
+            if t_end >= t_max:
+                return _SwingEnd(_TIME, float(sol.t[-1]), sol.y[:, -1])
+            t, x = t_end, sol.y[:, -1]
+            continue
+        t_hit, x_hit = float(sol.t_events[which][0]), sol.y_events[which][0]
+        if which != _DIP:
+            return _SwingEnd(which, t_hit, x_hit)
+        if ends.guard(t_hit, x_hit) < 0.0:  # the foot is in the ground at the minimum
+            t_cross, x_cross = _guard_crossing(rhs, t, x, t_hit, ends, options)
+            log.drop_after(t_cross)
+            return _SwingEnd(_GUARD, t_cross, x_cross)
+        t, x, ignore_until = t_hit, x_hit, t_hit + 1e-7  # above ground: carry on
+
+
+def _dip_event(ends: _StepEnd, ignore_until: float):
+    """Zero (rising) at each local minimum of the guard function (about one a step, where
+    the foot passes the guard line, and one at every dip towards the ground)."""
+    def dip(t: float, x: np.ndarray) -> float:
+        if t < ignore_until:
+            return 1.0
+        return ends.guard_rate(x)
+    dip.terminal, dip.direction = True, 1.0
+    return dip
+
+
+def _guard_crossing(rhs, t0: float, x0: np.ndarray, t1: float, ends: _StepEnd,
+                    options: dict) -> tuple[float, np.ndarray]:
+    """The guard's zero between ``t0`` (guard > 0) and ``t1`` (guard < 0) by Brent's method,
+    each trial state integrated from ``(t0, x0)`` at the run's tolerances."""
+    def state(t: float) -> np.ndarray:
+        return x0 if t == t0 else solve_ivp(rhs, (t0, t), x0, **options).y[:, -1]
+
+    t_cross = brentq(lambda t: ends.guard(t, state(t)), t0, t1, xtol=1e-13, rtol=1e-14)
+    return t_cross, state(t_cross)
 
 
 def _right_hand_side(model: CompassGait, controller: Controller | None):
@@ -383,6 +453,15 @@ class _Log:
                                         for ti, xi in zip(t, x.T, strict=True)]))
             self.step.append(np.full(t.size, k))
             self.foot.append(np.broadcast_to(foot, (t.size, 2)))
+
+    def drop_after(self, t: float) -> None:
+        """Forget the samples later than ``t`` (past an impact found after the fact)."""
+        for i in range(len(self.t)):
+            keep = self.t[i] <= t
+            if not keep.all():
+                self.t[i], self.x[i] = self.t[i][keep], self.x[i][keep]
+                self.step[i], self.foot[i], self.u[i] = (self.step[i][keep], self.foot[i][keep],
+                                                         self.u[i][keep])
 
     def result(self, status: Status, message: str, records: tuple[StepRecord, ...],
                q: np.ndarray, dq: np.ndarray, foot: np.ndarray, t: float) -> Simulation:

@@ -167,3 +167,25 @@ def test_guard_rule_validates():
     with pytest.raises(ValueError, match="min_step_length"):
         GuardRule(min_step_length=-1.0)
     assert math.isclose(GuardRule().min_step_length, 0.05)
+
+
+@pytest.mark.parametrize("terrain", [Slope(0.0525), Flat()], ids=["slope", "flat"])
+def test_no_foot_strike_is_missed_between_integrator_steps(terrain):
+    """A swing foot that dips into the ground and out again inside one integrator step
+    is still a foot strike: densely sampled, the foot never stands below the surface
+    ahead of the guard line before the impact the simulator reports."""
+    rng = np.random.default_rng(12)
+    rule = GuardRule()
+    dipped = 0
+    for _ in range(24):
+        x = np.array([-0.2, 0.3, 1.0, 0.4]) + rng.uniform([-0.1, -0.1, -0.3, -1.5],
+                                                          [0.1, 0.1, 0.5, 1.5])
+        sim = simulate(MODEL, *from_drake(x), terrain=terrain, steps=2, sample_dt=2e-4)
+        for rec in sim.steps:
+            during = (sim.step == rec.index) & (sim.t < rec.t_impact - 1e-9)
+            pts = MODEL.points(sim.q[during], sim.stance_foot[during])["swing_foot"]
+            ahead = pts[:, 0] >= sim.stance_foot[during][:, 0] + rule.min_step_length
+            gap = pts[:, 1] - terrain.contact_height(pts[:, 0])
+            assert np.all(gap[ahead] >= -1e-9), "the foot went into the ground unseen"
+            dipped += bool(np.any(gap[ahead] < 2e-3))
+    assert dipped > 0, "no start came close to the ground: the test proves nothing"
