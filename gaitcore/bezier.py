@@ -18,6 +18,7 @@ L and height change Δh"), with :func:`step_on_terrain` reading Δh off a terrai
 
 from __future__ import annotations
 
+import abc
 import math
 from dataclasses import dataclass, field
 from math import comb
@@ -47,20 +48,23 @@ def _check_range(theta0: float, thetaf: float) -> tuple[float, float]:
     return theta0, thetaf
 
 
-class _Constraint:
+class _Constraint(abc.ABC):
     """Shared behaviour: ``Φ``, ``Φ'``, ``Φ''`` and states on the constraint."""
 
     theta0: float
     thetaf: float
 
-    def phi(self, theta: np.ndarray) -> np.ndarray:  # pragma: no cover - abstract
-        raise NotImplementedError
+    @abc.abstractmethod
+    def phi(self, theta: np.ndarray) -> np.ndarray:
+        """``φ(θ)``, vectorised over ``θ``."""
 
-    def dphi(self, theta: np.ndarray) -> np.ndarray:  # pragma: no cover - abstract
-        raise NotImplementedError
+    @abc.abstractmethod
+    def dphi(self, theta: np.ndarray) -> np.ndarray:
+        """``φ'(θ)``, vectorised over ``θ``."""
 
-    def ddphi(self, theta: np.ndarray) -> np.ndarray:  # pragma: no cover - abstract
-        raise NotImplementedError
+    @abc.abstractmethod
+    def ddphi(self, theta: np.ndarray) -> np.ndarray:
+        """``φ''(θ)``, vectorised over ``θ``."""
 
     def configuration(self, theta: np.ndarray) -> np.ndarray:
         """``Φ(θ) = [θ, φ(θ)]``, shape ``θ.shape + (2,)``."""
