@@ -336,48 +336,56 @@ def _swing(rhs, t: float, t_max: float, x: np.ndarray, ends: _StepEnd, log: _Log
     """Integrate one swing phase until an event or ``t_max``, in bounded chunks.
 
     The integrator looks at the guard only at the ends of its steps, so a swing foot that
-    dips into the ground and out again within one step would go unseen. A fourth event
-    stops at every local minimum of the guard function: if the guard is
-    negative there, the crossing before it is found by Brent's method on re-integrated
-    states; if not, integration resumes from the minimum.
+    dips into the ground and out again within one step would go unseen. A fourth,
+    non-terminal event marks every local minimum of the guard function; if the guard is
+    negative at one, the crossing before it is found by Brent's method on re-integrated
+    states, and the step ends there.
     """
-    ignore_until = -math.inf
+    events = [*ends.events, _dip_event(ends)]
     while True:
         t_end = min(t_max, t + _CHUNK)
         t_eval = None if sample_dt is None else _grid(t, t_end, sample_dt)
-        events = [*ends.events, _dip_event(ends, ignore_until)]
         sol = solve_ivp(rhs, (t, t_end), x, events=events, t_eval=t_eval, **options)
         if sol.status == -1:
             return _SwingEnd(_FAILED, t, x, sol.message)
-        hit = [e[0] if len(e) else np.inf for e in sol.t_events]
+        hit = [e[0] if len(e) else np.inf for e in sol.t_events[:_DIP]]
         which = int(np.argmin(hit)) if sol.status == 1 else _TIME
-        done = which != _TIME or t_end >= t_max
+        missed = _missed_strike(rhs, t, x, sol, ends, options, min(hit))
         if sample_dt is not None:
+            last = missed[0] if missed else math.inf
+            done = missed is not None or which != _TIME or t_end >= t_max
             n = sol.t.size if done else sol.t.size - 1  # t_end starts the next chunk
-            log.add(sol.t[:n], sol.y[:, :n], k, foot)
-        if which == _TIME:
-            if t_end >= t_max:
-                return _SwingEnd(_TIME, float(sol.t[-1]), sol.y[:, -1])
-            t, x = t_end, sol.y[:, -1]
-            continue
-        t_hit, x_hit = float(sol.t_events[which][0]), sol.y_events[which][0]
-        if which != _DIP:
-            return _SwingEnd(which, t_hit, x_hit)
-        if ends.guard(t_hit, x_hit) < 0.0:  # the foot is in the ground at the minimum
-            t_cross, x_cross = _guard_crossing(rhs, t, x, t_hit, ends, options)
-            log.drop_after(t_cross)
-            return _SwingEnd(_GUARD, t_cross, x_cross)
-        t, x, ignore_until = t_hit, x_hit, t_hit + 1e-7  # above ground: carry on
+            keep = sol.t[:n] <= last
+            log.add(sol.t[:n][keep], sol.y[:, :n][:, keep], k, foot)
+        if missed is not None:
+            return _SwingEnd(_GUARD, *missed)
+        if which != _TIME:
+            return _SwingEnd(which, float(sol.t_events[which][0]), sol.y_events[which][0])
+        if t_end >= t_max:
+            return _SwingEnd(_TIME, float(sol.t[-1]), sol.y[:, -1])
+        t, x = t_end, sol.y[:, -1]
 
 
-def _dip_event(ends: _StepEnd, ignore_until: float):
+def _missed_strike(rhs, t0: float, x0: np.ndarray, sol, ends: _StepEnd, options: dict,
+                   t_stop: float) -> tuple[float, np.ndarray] | None:
+    """The first foot strike hidden inside an integrator step, before ``t_stop``: a local
+    minimum of the guard below zero, bracketed by the minimum before it (or the start)."""
+    t_lo, x_lo = t0, x0
+    for t_min, x_min in zip(sol.t_events[_DIP], sol.y_events[_DIP], strict=True):
+        if t_min >= t_stop:
+            break
+        if ends.guard(t_min, x_min) < 0.0:
+            return _guard_crossing(rhs, t_lo, x_lo, t_min, ends, options)
+        t_lo, x_lo = t_min, x_min
+    return None
+
+
+def _dip_event(ends: _StepEnd):
     """Zero (rising) at each local minimum of the guard function (about one a step, where
     the foot passes the guard line, and one at every dip towards the ground)."""
     def dip(t: float, x: np.ndarray) -> float:
-        if t < ignore_until:
-            return 1.0
         return ends.guard_rate(x)
-    dip.terminal, dip.direction = True, 1.0
+    dip.terminal, dip.direction = False, 1.0
     return dip
 
 
@@ -453,15 +461,6 @@ class _Log:
                                         for ti, xi in zip(t, x.T, strict=True)]))
             self.step.append(np.full(t.size, k))
             self.foot.append(np.broadcast_to(foot, (t.size, 2)))
-
-    def drop_after(self, t: float) -> None:
-        """Forget the samples later than ``t`` (past an impact found after the fact)."""
-        for i in range(len(self.t)):
-            keep = self.t[i] <= t
-            if not keep.all():
-                self.t[i], self.x[i] = self.t[i][keep], self.x[i][keep]
-                self.step[i], self.foot[i], self.u[i] = (self.step[i][keep], self.foot[i][keep],
-                                                         self.u[i][keep])
 
     def result(self, status: Status, message: str, records: tuple[StepRecord, ...],
                q: np.ndarray, dq: np.ndarray, foot: np.ndarray, t: float) -> Simulation:
