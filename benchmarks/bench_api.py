@@ -11,6 +11,12 @@ The zero-dynamics row is the gait designer's request (sent on every drag): a qui
 perturbed per request, 501 grid points, torque/force/friction limits, 8 step times and
 8 phase-portrait curves; its baseline is the same task function called in-process.
 
+The plan row asks POST /api/plan for 100 footsteps (``goal: {steps: 100}``) on flat
+ground with ``best_first_viability`` and the server's default library (heavy_hip, 3600
+primitives; built at the server's first start, then read from its data directory); the
+start's x varies per request. Its baseline is gaitcore.plan on the same library file,
+loaded in this process (with its search caches warm, as in a worker).
+
 Targets on the 2-core reference machine: zero errors; p99 of a 10-step simulation
 ≤ 250 ms at 16 clients; /api/dynamics ≥ 500 requests/s; /api/zero-dynamics p50 ≤ 50 ms
 for one client (the round trip of one drag).
@@ -38,7 +44,7 @@ from gaitcore import CompassGait, Slope, from_drake, simulate
 
 ROOT = Path(__file__).resolve().parents[1]
 #: Per scenario: at most this many requests, and at most this many seconds.
-MAX_REQUESTS = {"dynamics": 3000, "simulate": 400, "zero_dynamics": 1500}
+MAX_REQUESTS = {"dynamics": 3000, "simulate": 400, "zero_dynamics": 1500, "plan": 600}
 MAX_SECONDS = 20.0
 CLIENTS = (1, 16)
 
@@ -65,6 +71,14 @@ def zero_dynamics_body(i: int) -> dict:
     return {"model": "goswami", "constraint": {**DESIGN, "coefficients": coeffs},
             "num": 501, "u_max": 40.0, "min_normal_force": 0.0, "mu": 0.6,
             "step_time_z0": SPEEDS, "portrait_z0": SPEEDS}
+
+
+PLANNER = "best_first_viability"
+
+
+def plan_body(i: int) -> dict:
+    return {"terrain": {"kind": "flat"}, "goal": {"steps": 100}, "planner": PLANNER,
+            "start": {"x": -0.9 + 1e-6 * (i % 1000)}}
 
 
 def _free_port() -> int:
@@ -169,14 +183,45 @@ def baselines() -> dict[str, float]:
     }
 
 
+def plan_baseline() -> float:
+    """gaitcore.plan on the server's default library file (after the server made it)."""
+    from gaitcore import Flat, Goal, PrimitiveLibrary, Start, plan
+    from server.libraries import DEFAULT_MODEL, cache_name
+    from server.settings import Settings
+
+    settings = Settings.from_env()
+    lib = PrimitiveLibrary.load(settings.library_dir
+                                / cache_name(DEFAULT_MODEL(), settings.library_spec))
+    c = lib.configuration_of(0.3, 0.0)
+    k = np.flatnonzero((lib.start == c) & (lib.end == c) & lib.feasible)
+    start = Start(-0.9, c, float(0.5 * (lib.z_lo[k].max() + lib.z_hi[k].min())))
+    p = plan(lib, Flat(), start, Goal(steps=100), planner=PLANNER)
+    assert p.ok and p.steps == 100, p.message
+    return median_seconds(lambda: plan(lib, Flat(), start, Goal(steps=100), planner=PLANNER),
+                          repeats=31)
+
+
+def _check_plan(port: int) -> None:
+    conn = http.client.HTTPConnection("127.0.0.1", port, timeout=60)
+    conn.request("POST", "/api/plan", json.dumps(plan_body(0)),
+                 {"content-type": "application/json"})
+    body = json.loads(conn.getresponse().read())
+    conn.close()
+    if body.get("status") != "success" or len(body["primitives"]) != 100:
+        raise SystemExit(f"the benchmark plan did not succeed: {body.get('message', body)}")
+
+
 def main() -> None:
     base = baselines()
     proc, port = start_server()
     rows = []
     try:
+        _check_plan(port)
+        base["plan"] = plan_baseline()
         for name, path, make in (("dynamics", "/api/dynamics", dynamics_body),
                                  ("simulate", "/api/simulate", simulate_body),
-                                 ("zero_dynamics", "/api/zero-dynamics", zero_dynamics_body)):
+                                 ("zero_dynamics", "/api/zero-dynamics", zero_dynamics_body),
+                                 ("plan", "/api/plan", plan_body)):
             load(port, path, make, 4, 20)  # warm up
             for clients in CLIENTS:
                 rows.append((name, clients, load(port, path, make, clients,
@@ -187,14 +232,16 @@ def main() -> None:
     print(f"{'endpoint':<31}{'clients':>8}{'requests':>10}{'errors':>8}{'p50 ms':>9}"
           f"{'p99 ms':>9}{'req/s':>9}{'direct ms':>11}")
     labels = {"dynamics": "POST /api/dynamics", "simulate": "POST /api/simulate (10 steps)",
-              "zero_dynamics": "POST /api/zero-dynamics (501)"}
+              "zero_dynamics": "POST /api/zero-dynamics (501)",
+              "plan": "POST /api/plan (100 steps)"}
     for name, clients, r in rows:
         print(f"{labels[name]:<31}{clients:>8}{r['n']:>10}{r['errors']:>8}"
               f"{r['p50'] * 1e3:>9.2f}{r['p99'] * 1e3:>9.2f}{r['rate']:>9.1f}"
               f"{base[name] * 1e3:>11.3f}")
     print("direct ms: baseline, the same gaitcore call in this process (median; for "
           "zero-dynamics the whole task, JSON included).")
-    print("planning: not benchmarked; no plan endpoint yet.")
+    print(f"plan: flat ground, goal 100 footsteps, {PLANNER}, the default library "
+          "(heavy_hip, 3600 primitives); checked to succeed with 100 steps before timing.")
     total_errors = sum(r["errors"] for _, _, r in rows)
     print(f"errors: {total_errors}")
     if total_errors:

@@ -1,7 +1,8 @@
 """Application factory: ``create_app()`` builds the FastAPI app with its routers.
 
 The lifespan starts the worker processes (and warms them up with a one-step walk), the
-result store, the job manager and the live 3D view; nothing is computed at import. The
+result store, the job manager, the default primitive library (read from the data
+directory, or built there once) and the live 3D view; nothing is computed at import. The
 browser UI is mounted at ``/`` after every API route.
 """
 
@@ -20,8 +21,10 @@ from server.routes import (
     constraints,
     dynamics,
     jobs,
+    libraries,
     limit_cycle,
     meta,
+    plan,
     results,
     simulate,
     terrain,
@@ -42,8 +45,15 @@ or CSV (`GET /api/results/{id}.json|.csv`) in a cache bounded by size.
 
 Virtual constraints: `POST /api/constraints/evaluate` samples one, `POST /api/zero-dynamics`
 gives its closed-form zero dynamics, limits and periodic gait; the `vhc` controller walks
-them. A stored walk plays in the live 3D view (`POST /api/viz/show`, viewer at the `url` of
-`GET /api/viz`) or downloads as a recording (`GET /api/viz/export/{id}.viser|.html`).
+them.
+
+Planning: `GET /api/libraries` lists the motion-primitive libraries (a default one for the
+heavy-hip walker; `POST /api/libraries` builds more as a job), `POST /api/plan` plans
+footsteps over a terrain with one of the planners of `GET /api/plan/planners`, and
+`POST /api/plan/execute` walks a plan in the full simulation with a receding horizon (a
+job). A stored walk or execution plays in the live 3D view (`POST /api/viz/show`, viewer
+at the `url` of `GET /api/viz`) or downloads as a recording
+(`GET /api/viz/export/{id}.viser|.html`).
 """
 
 
@@ -80,7 +90,7 @@ def create_app(settings: Settings | None = None, *,
     app.add_middleware(BodyLimit, max_body_bytes=settings.max_body_bytes)
     install_error_handlers(app)
     for module in (meta, dynamics, constraints, zero_dynamics, simulate, limit_cycle, terrain,
-                   jobs, results):
+                   libraries, plan, jobs, results):
         app.include_router(module.router, prefix="/api")
     app.include_router(viz_router(viz, lambda: app.state.services.store), prefix="/api")
     install_docs(app)

@@ -6,10 +6,11 @@ import asyncio
 import contextlib
 import time
 from collections import deque
-from collections.abc import AsyncIterator
+from collections.abc import AsyncIterator, Callable
 from dataclasses import dataclass, field
 from typing import Any
 
+from server.convert import Output
 from server.results import ResultStore, new_id
 from server.schemas.jobs import JobEvent, JobInfo, JobProgress
 from server.workers import TaskFailedError, TaskInputError, WorkerPool
@@ -101,15 +102,17 @@ class JobManager:
         return sum(not j.finished for j in self._jobs.values())
 
     def submit(self, kind: str, task: str, args: tuple[Any, ...], *, time_limit: float,
-               result_id: str) -> Job:
-        """Queue ``task(*args)``; its last argument slot gets the result id."""
+               result_id: str, on_success: Callable[[Output], None] | None = None) -> Job:
+        """Queue ``task(*args)``; its last argument slot gets the result id.
+        ``on_success(output)`` runs when it succeeds, before the final event."""
         if self.active >= self.max_active:
             raise TooManyJobsError(f"{self.max_active} jobs are already queued or running; "
                                    "wait for one to finish or cancel one")
         job = Job(id=new_id(), kind=kind, time_limit=time_limit, result_id=result_id)
         self._jobs[job.id] = job
         job.emit("queued")
-        job.task = asyncio.get_running_loop().create_task(self._run(job, task, args))
+        job.task = asyncio.get_running_loop().create_task(self._run(job, task, args,
+                                                                    on_success))
         self._prune()
         return job
 
@@ -122,7 +125,8 @@ class JobManager:
             job.task.cancel()
             await asyncio.wait({job.task})
 
-    async def _run(self, job: Job, task: str, args: tuple[Any, ...]) -> None:
+    async def _run(self, job: Job, task: str, args: tuple[Any, ...],
+                   on_success: Callable[[Output], None] | None) -> None:
         def started() -> None:
             job.status, job.started_at, job.message = "running", time.time(), "running"
             job.emit("started")
@@ -144,6 +148,8 @@ class JobManager:
         except TaskFailedError as exc:
             job.status, job.message = "failed", f"the computation failed: {exc}"
         else:
+            if on_success is not None:
+                on_success(out)
             job.stored = self.store.put(job.result_id, out)
             job.status = "succeeded"
             job.result_status = out.summary.get("status")

@@ -1,5 +1,5 @@
 """What the lifespan builds and the routes share: worker pools, the result store, jobs,
-the 3D view."""
+the primitive libraries, the 3D view."""
 
 from __future__ import annotations
 
@@ -12,6 +12,7 @@ from fastapi import Depends, HTTPException, Request
 from server.convert import Output
 from server.errors import InputError
 from server.jobs import JobManager
+from server.libraries import LibraryRegistry
 from server.results import ResultStore
 from server.settings import Settings
 from server.viz.service import VizService
@@ -26,6 +27,7 @@ class Services:
     store: ResultStore
     jobs: JobManager
     viz: VizService
+    libraries: LibraryRegistry
 
     @classmethod
     def create(cls, settings: Settings, viz: VizService) -> Services:
@@ -34,17 +36,19 @@ class Services:
         jobs = JobManager(job_pool, store, max_active=settings.max_active_jobs,
                           max_retained=settings.max_retained_jobs)
         return cls(settings, WorkerPool(settings.compute_workers, "compute"), job_pool,
-                   store, jobs, viz)
+                   store, jobs, viz, LibraryRegistry(settings))
 
     async def start(self) -> None:
         await self.pool.start()
         await self.job_pool.start()
+        await self.libraries.start(self.pool)
         await asyncio.to_thread(self.viz.start)
 
     async def close(self) -> None:
         await self.jobs.close()
         await self.pool.close()
         await self.job_pool.close()
+        self.libraries.close()
         await asyncio.to_thread(self.viz.stop)
 
     async def run(self, task: str, *args: Any) -> Output:

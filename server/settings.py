@@ -4,9 +4,19 @@ from __future__ import annotations
 
 import os
 from dataclasses import dataclass, field, fields, replace
+from pathlib import Path
+
+from gaitcore import LibrarySpec
 
 #: Prefix of the environment variables read by :meth:`Settings.from_env`.
 ENV_PREFIX = "GAIT_EXPLORER_"
+
+
+def default_data_dir() -> Path:
+    """A per-user cache directory: ``$XDG_CACHE_HOME/gait-explorer`` or
+    ``~/.cache/gait-explorer``."""
+    base = os.environ.get("XDG_CACHE_HOME") or os.path.join(os.path.expanduser("~"), ".cache")
+    return Path(base) / "gait-explorer"
 
 
 def _cpu_count() -> int:
@@ -29,6 +39,8 @@ class Settings:
         max_active_jobs: jobs queued or running at once; more get 429.
         max_retained_jobs: finished jobs kept for ``GET /api/jobs/{id}``; oldest go first.
         job_time_limit: default and largest wall-clock limit of one job [s].
+        plan_time_limit: largest ``time_limit`` of one POST /api/plan (and of each
+            replanning in an execution) [s].
         result_cache_bytes: total size of the stored results (JSON + table); least
             recently used go first.
         viz_enabled: run the live 3D view (viser, its own port); exports work either way.
@@ -36,6 +48,13 @@ class Settings:
             moves to the next free one).
         static_dir: directory of the browser UI served at ``/`` (default: the ``static/``
             shipped with the package, or the source checkout's).
+        data_dir: where the default primitive library is cached between starts (default:
+            :func:`default_data_dir`); built once, read again while its walker and spec
+            match.
+        default_library: the spec of the default library (heavy_hip walker); default
+            :class:`gaitcore.LibrarySpec` (3600 primitives). Not read from the environment.
+        max_libraries: libraries built by POST /api/libraries kept at once; the oldest
+            goes first (the default library never).
     """
 
     cors_origins: tuple[str, ...] = ()
@@ -47,19 +66,24 @@ class Settings:
     max_active_jobs: int = 8
     max_retained_jobs: int = 64
     job_time_limit: float = 300.0
+    plan_time_limit: float = 10.0
     result_cache_bytes: int = 256 << 20
     viz_enabled: bool = True
     viz_host: str = "127.0.0.1"
     viz_port: int = 8080
     static_dir: str | None = None
+    data_dir: str | None = None
+    default_library: LibrarySpec | None = None
+    max_libraries: int = 8
 
     def __post_init__(self) -> None:
         for name in ("max_body_bytes", "compute_workers", "max_pending_requests", "job_workers",
-                     "max_active_jobs", "max_retained_jobs", "result_cache_bytes"):
+                     "max_active_jobs", "max_retained_jobs", "result_cache_bytes",
+                     "max_libraries"):
             value = getattr(self, name)
             if isinstance(value, bool) or not isinstance(value, int) or value < 1:
                 raise ValueError(f"{name} must be an integer ≥ 1, got {value!r}")
-        for name in ("request_time_limit", "job_time_limit"):
+        for name in ("request_time_limit", "job_time_limit", "plan_time_limit"):
             value = getattr(self, name)
             if not isinstance(value, (int, float)) or not 0 < value <= 86_400:
                 raise ValueError(f"{name} must be a number of seconds in (0, 86400], "
@@ -69,7 +93,18 @@ class Settings:
             raise ValueError(f"viz_port must be an integer in [0, 65535], got {self.viz_port!r}")
         if not isinstance(self.viz_enabled, bool):
             raise ValueError(f"viz_enabled must be true or false, got {self.viz_enabled!r}")
+        if not (self.default_library is None or isinstance(self.default_library, LibrarySpec)):
+            raise ValueError(f"default_library must be a gaitcore.LibrarySpec or None, got "
+                             f"{type(self.default_library).__name__}")
         object.__setattr__(self, "cors_origins", tuple(self.cors_origins))
+
+    @property
+    def library_spec(self) -> LibrarySpec:
+        return LibrarySpec() if self.default_library is None else self.default_library
+
+    @property
+    def library_dir(self) -> Path:
+        return default_data_dir() if self.data_dir is None else Path(self.data_dir)
 
     @classmethod
     def from_env(cls, environ: dict[str, str] | None = None, **overrides: object) -> Settings:
@@ -79,11 +114,11 @@ class Settings:
         values: dict[str, object] = {}
         for f in fields(cls):
             raw = env.get(ENV_PREFIX + f.name.upper())
-            if raw is None:
+            if raw is None or f.name == "default_library":
                 continue
             if f.name == "cors_origins":
                 values[f.name] = tuple(o.strip() for o in raw.split(",") if o.strip())
-            elif f.name in ("viz_host", "static_dir"):
+            elif f.name in ("viz_host", "static_dir", "data_dir"):
                 values[f.name] = raw
             elif f.name == "viz_enabled":
                 values[f.name] = _flag(ENV_PREFIX + f.name.upper(), raw)

@@ -1,10 +1,11 @@
 """The 3D view in the app: the viz service as configured, and stored walks for it.
 
-The result store keeps what workers built (JSON, a table); a simulation's table already
-holds the samples the view plays (``t, step, q, dq, energy, stance_foot``), and its
-:class:`~server.convert.WalkContext` the model and terrain, so :func:`stored_walk`
-rebuilds a light, Simulation-like object from them: nothing extra is kept, and the
-store's size bound covers it.
+The result store keeps what workers built (JSON, a table); the table of a simulation or
+of a plan execution already holds the samples the view plays (``t, step, q, dq,
+energy, stance_foot``), and its :class:`~server.convert.WalkContext` the model and
+terrain (and, for an execution, the footholds walked, which the view marks), so
+:func:`stored_walk` rebuilds a light, Simulation-like object from them: nothing extra is
+kept, and the store's size bound covers it.
 """
 
 from __future__ import annotations
@@ -96,8 +97,10 @@ def walk_lookup(store: Callable[[], ResultStore]) -> Callable[[str], StoredWalk]
         if out is None:
             raise KeyError(result_id)
         if out.walk is None:
+            hint = (": walk it with POST /api/plan/execute" if out.kind == "plan" else "")
             raise HTTPException(422, f"result {result_id!r} is a {out.kind.replace('_', ' ')}, "
-                                     "not a walk: only simulation results can be shown")
+                                     "not a walk: only simulation and plan execution results "
+                                     f"can be shown{hint}")
         return stored_walk(out)
 
     return lookup
@@ -106,6 +109,8 @@ def walk_lookup(store: Callable[[], ResultStore]) -> Callable[[str], StoredWalk]
 SHOW_EXAMPLES = {
     "all": {"summary": "Show a stored simulation to every open viewer",
             "value": {"result_id": "<result_id of a POST /api/simulate response>"}},
+    "execution": {"summary": "Show a plan execution, with its footholds",
+                  "value": {"result_id": "<result_id of a POST /api/plan/execute job>"}},
 }
 
 

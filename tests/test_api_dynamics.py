@@ -61,7 +61,7 @@ def test_seed_state_and_explicit_parameters(client):
     ({"state": {"q": [1.0, -1.0], "dq": [0, 0]}, "u": 1e9}, "body.u",
      "less than or equal to 100000"),
     ({"state": {"q": [1.0, -1.0], "dq": [0, 0]}, "model": "nobody"}, "body.model",
-     "'seed' or 'goswami'"),
+     "'seed', 'goswami' or 'heavy_hip'"),
     ({"state": {"q": [1.0, -1.0], "dq": [0, 0]},
       "model": {"leg_mass": -1, "leg_length": 1, "leg_com_from_foot": 0.5,
                 "leg_inertia": 0, "hip_mass": 0, "gravity": 9.81}},

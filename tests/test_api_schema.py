@@ -6,8 +6,11 @@ rejected": some bounds are beyond JSON Schema — ``leg_com_from_foot < leg_leng
 start with the hip above the stance foot, ``x_min < x_max``, at most 100 000 samples —
 and their 422s (with the sentence naming the bound) are tested in the other test_api_*
 modules. The live 3D view is off here (its routes answer 409 for show); test_api_viz.py
-covers it running.
+covers it running. The default primitive library is a small one in a temporary data
+directory, and a plan may search for at most 0.5 s, so generated plan requests stay quick.
 """
+
+import tempfile
 
 import pytest
 
@@ -16,11 +19,16 @@ import schemathesis
 from hypothesis import HealthCheck, settings
 from schemathesis.specs.openapi.checks import positive_data_acceptance
 
+from gaitcore import LibrarySpec
 from server import create_app
 from server.settings import Settings
 
+DATA = tempfile.TemporaryDirectory(prefix="gait-explorer-schema-")
+LIBRARY = LibrarySpec(step_lengths=(0.3, 0.35), height_changes=(-0.025, 0.0, 0.025),
+                      shapes=((-0.6, -0.45),), grid=101)
 APP = create_app(Settings(viz_enabled=False, job_workers=1, max_active_jobs=64,
-                          job_time_limit=5.0, request_time_limit=10.0))
+                          job_time_limit=5.0, request_time_limit=10.0, plan_time_limit=0.5,
+                          data_dir=DATA.name, default_library=LIBRARY))
 schema = schemathesis.openapi.from_asgi("/openapi.json", APP)
 
 

@@ -39,6 +39,7 @@ def test_presets_are_the_core_presets(client):
     body = {p["name"]: p["parameters"] for p in client.get("/api/presets").json()}
     assert body["seed"] == CompassGait.seed().to_dict()
     assert body["goswami"] == CompassGait.goswami().to_dict()
+    assert body["heavy_hip"] == CompassGait.heavy_hip().to_dict()
 
 
 def test_unknown_route_is_404_and_wrong_method_405_with_allow(client):
@@ -110,6 +111,19 @@ def test_viz_and_ui_settings_from_the_environment():
         Settings.from_env({"GAIT_EXPLORER_VIZ_ENABLED": "maybe"})
     with pytest.raises(ValueError, match=r"viz_port must be an integer in \[0, 65535\]"):
         Settings(viz_port=70_000)
+
+
+def test_library_settings_from_the_environment(tmp_path):
+    s = Settings.from_env({"GAIT_EXPLORER_DATA_DIR": str(tmp_path),
+                           "GAIT_EXPLORER_PLAN_TIME_LIMIT": "2.5",
+                           "GAIT_EXPLORER_MAX_LIBRARIES": "3"})
+    assert (s.library_dir, s.plan_time_limit, s.max_libraries) == (tmp_path, 2.5, 3)
+    home = Settings.from_env({}, data_dir=None).library_dir
+    assert home.name == "gait-explorer" and home.is_absolute()
+    with pytest.raises(ValueError, match=r"default_library must be a gaitcore\.LibrarySpec"):
+        Settings(default_library={"grid": 101})
+    with pytest.raises(ValueError, match=r"plan_time_limit must be a number of seconds"):
+        Settings(plan_time_limit=0)
 
 
 def test_every_package_is_listed_for_the_wheel():

@@ -245,30 +245,60 @@ def test_simulate_on_blocks_plays_the_walk_in_the_3d_view(browser, server):
     assert rec.hosts() <= LOCAL_HOSTS, rec.hosts()
 
 
+def plan_body(s: dict, planner: str) -> dict:
+    """What the plan panel asks POST /api/plan for the scenario and one planner."""
+    p = s["plan"]
+    body = {"terrain": p["terrain"], "planner": planner, "cost": p["cost"],
+            "goal": {"x": p["goal_x"]}}
+    if p["library"]:
+        body["library"] = p["library"]
+    if p["z0"] is not None:
+        body["start"] = {"z": p["z0"]}
+    return body
+
+
 def test_plan_and_execute(browser, server):
-    if "/api/plan" not in server.get("/openapi.json")["paths"]:
-        pytest.skip("the server has no POST /api/plan yet (GET /openapi.json lacks /api/plan)")
-    page, _ = open_page(browser, server)
+    page, rec = open_page(browser, server)
     try:
         page.click("#tab-plan")
         page.wait_for_selector("#plan-library option", state="attached", timeout=60_000)
+        assert page.input_value("#plan-library") == "default"
         page.click("#plan-run")
         page.wait_for_selector("#view-plan[data-state]", timeout=60_000)
         assert page.get_attribute("#view-plan", "data-state") == "planned"
-        assert int(page.get_attribute("#plan-profile", "data-footholds")) >= 2
-        assert page.locator("#plan-profile .foothold").count() >= 2
-        assert page.locator('#plan-compare tr[data-status="success"]').count() >= 1
+        s = scenario(page)
+        # The page draws the plan of the first planner that found one: the API's answer.
+        planners = [r.get_attribute("data-planner")
+                    for r in page.locator("#plan-compare tbody tr").all()]
+        assert planners == s["plan"]["planners"]
+        first = next(p for p in planners if page.get_attribute(
+            f'#plan-compare tr[data-planner="{p}"]', "data-status") == "success")
+        status, api_plan = server.post("/api/plan", plan_body(s, first))
+        assert status == 200 and api_plan["status"] == "success"
+        drawn = int(page.get_attribute("#plan-profile", "data-footholds"))
+        assert drawn == len(api_plan["footholds"]) >= 2
+        assert page.locator("#plan-profile .foothold").count() == drawn
+        assert page.locator("#plan-profile .band").count() == len(api_plan["z_plus"])
+        assert api_plan["message"] in page.text_content("#plan-status")
         page.click("#plan-execute")
         page.wait_for_selector("#exec-status", timeout=120_000)
         assert page.get_attribute("#exec-status", "data-status") == "success"
+        assert int(page.get_attribute("#plan-execution", "data-footholds")) >= 2
+        page.wait_for_selector("#viz-panel[data-shown]", timeout=60_000)
+        shown = page.get_attribute("#viz-panel", "data-shown")
+        walked = server.get(f"/api/results/{shown}.json")
+        assert walked["status"] == "success" and walked["planner"] == s["plan"]["exec_planner"]
+        assert walked["horizon"] == s["plan"]["horizon"]
         shot(page, "ui_plan_1280.png")
         url, s = page.url, scenario(page)
         page.reload()
         page.wait_for_selector("body[data-ready=true]")
         assert scenario(page)["plan"] == s["plan"] and page.url == url
         assert page.input_value("#plan-cost") == s["plan"]["cost"]
+        assert page.input_value("#plan-horizon") == str(s["plan"]["horizon"])
     finally:
         page.close()
+    assert rec.errors == []
 
 
 def test_screenshots_of_each_view_and_the_phone_layout(browser, server):

@@ -8,12 +8,13 @@ request's and downloaded from /api/results.
 
 from __future__ import annotations
 
-from collections.abc import AsyncIterable
+from collections.abc import AsyncIterable, Callable
 from typing import Annotated, Any
 
 from fastapi import APIRouter, Body, Depends, Header, HTTPException
 from fastapi.sse import EventSourceResponse, ServerSentEvent
 
+from server.convert import Output
 from server.errors import InputError, error_responses, json_error_responses
 from server.jobs import Job, TooManyJobsError
 from server.results import new_id
@@ -43,19 +44,23 @@ CYCLE_EXAMPLES = {
 }
 
 
-def _time_limit(services: Services, asked: float | None) -> float:
+def job_time_limit(services: Services, asked: float | None,
+                   name: str = "time_limit") -> float:
+    """The job's time limit: ``asked`` (the body's field ``name``) or the server's."""
     limit = services.settings.job_time_limit
     if asked is not None and asked > limit:
-        raise InputError(f"time_limit must be ≤ the server's job time limit {limit:g} s, "
-                         f"got {asked:g}", ("body", "time_limit"))
+        raise InputError(f"{name} must be ≤ the server's job time limit {limit:g} s, "
+                         f"got {asked:g}", ("body", name))
     return limit if asked is None else asked
 
 
-def _submit(services: Services, kind: str, task: str, args: tuple[Any, ...],
-            time_limit: float) -> JobInfo:
+def submit_job(services: Services, kind: str, task: str, args: tuple[Any, ...],
+               time_limit: float, on_success: Callable[[Output], None] | None = None
+               ) -> JobInfo:
+    """Queue a job whose result id is ``args[-1]``; 429 when too many are active."""
     try:
         job = services.jobs.submit(kind, task, args, time_limit=time_limit,
-                                   result_id=args[-1])
+                                   result_id=args[-1], on_success=on_success)
     except TooManyJobsError as exc:
         raise HTTPException(429, str(exc), headers={"Retry-After": "5"}) from exc
     return job.info()
@@ -69,8 +74,8 @@ def _submit(services: Services, kind: str, task: str, args: tuple[Any, ...],
 async def submit_simulation(
         body: Annotated[SimulateJobRequest, Body(openapi_examples=SIMULATE_EXAMPLES)],
         services: ServicesDep) -> JobInfo:
-    limit = _time_limit(services, body.time_limit)
-    return _submit(services, "simulate", "simulate", simulation_args(body, new_id()), limit)
+    limit = job_time_limit(services, body.time_limit)
+    return submit_job(services, "simulate", "simulate", simulation_args(body, new_id()), limit)
 
 
 @router.post("/limit-cycle", response_model=JobInfo, status_code=202,
@@ -80,9 +85,9 @@ async def submit_simulation(
 async def submit_limit_cycle(
         body: Annotated[LimitCycleJobRequest, Body(openapi_examples=CYCLE_EXAMPLES)],
         services: ServicesDep) -> JobInfo:
-    limit = _time_limit(services, body.time_limit)
-    return _submit(services, "limit_cycle", "limit_cycle", limit_cycle_args(body, new_id()),
-                   limit)
+    limit = job_time_limit(services, body.time_limit)
+    return submit_job(services, "limit_cycle", "limit_cycle", limit_cycle_args(body, new_id()),
+                      limit)
 
 
 @router.get("/limits", response_model=JobLimits, summary="How many jobs, for how long")

@@ -6,7 +6,9 @@ from fastapi import APIRouter, HTTPException, Response
 
 from server.convert import Output
 from server.errors import error_responses
+from server.schemas.library import LibraryInfo
 from server.schemas.limit_cycle import LimitCycleResult
+from server.schemas.plan import ExecutionResult, PlanResult
 from server.schemas.simulate import SimulateResult
 from server.schemas.terrain_result import TerrainResult
 from server.services import ServicesDep
@@ -23,7 +25,8 @@ def _find(services: ServicesDep, result_id: str) -> Output:
 
 
 @router.get("/results/{result_id}.json",
-            response_model=SimulateResult | LimitCycleResult | TerrainResult,
+            response_model=(SimulateResult | LimitCycleResult | TerrainResult | PlanResult
+                            | ExecutionResult | LibraryInfo),
             responses=error_responses(404), summary="A stored result as JSON",
             description="The body the computing request returned, byte for byte.")
 async def result_json(result_id: str, services: ServicesDep) -> Response:
@@ -35,9 +38,10 @@ async def result_json(result_id: str, services: ServicesDep) -> Response:
 
 @router.get("/results/{result_id}.csv", responses={
     200: {"content": {"text/csv": {"schema": {"type": "string"}}},
-          "description": "a header row, then one row per sample (simulation: t, step, q, "
-                         "dq, torque, energy, stance foot, hip, swing foot; limit cycle: "
-                         "eigenvalues; terrain: the profile)"},
+          "description": "a header row, then one row per sample (simulation and plan "
+                         "execution: t, step, q, dq, torque, energy, stance foot, hip, swing "
+                         "foot; limit cycle: eigenvalues; terrain: the profile; plan: one "
+                         "row per step; library: its configurations)"},
     **error_responses(404)}, summary="A stored result as CSV", response_class=Response)
 async def result_csv(result_id: str, services: ServicesDep) -> Response:
     out = _find(services, result_id)

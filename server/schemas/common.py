@@ -87,8 +87,10 @@ PRESETS: dict[str, tuple[str, Callable[[], CompassGait]]] = {
     "seed": ("Two uniform rods, no hip mass (the seed notes' walker).", CompassGait.seed),
     "goswami": ("Point-mass legs and a 10 kg hip (Goswami et al. 1998, Drake).",
                 CompassGait.goswami),
+    "heavy_hip": ("Uniform-rod legs under a 40 kg hip: the planning walker (its primitives "
+                  "admit wide speed intervals).", CompassGait.heavy_hip),
 }
-PresetName = Literal["seed", "goswami"]
+PresetName = Literal["seed", "goswami", "heavy_hip"]
 
 
 def _model_tag(value: object) -> str:
@@ -99,7 +101,7 @@ def _model_tag(value: object) -> str:
 ModelSpec = Annotated[
     Annotated[PresetName, Tag("preset")] | Annotated[ModelParameters, Tag("parameters")],
     Discriminator(_model_tag),
-    Field(description="a preset name ('seed', 'goswami') or explicit parameters"),
+    Field(description="a preset name ('seed', 'goswami', 'heavy_hip') or explicit parameters"),
 ]
 
 

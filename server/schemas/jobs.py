@@ -11,7 +11,7 @@ from server.schemas.limit_cycle import LimitCycleRequest
 from server.schemas.simulate import SimulateRequest
 
 JobStatus = Literal["queued", "running", "succeeded", "failed", "cancelled"]
-JobKind = Literal["simulate", "limit_cycle"]
+JobKind = Literal["simulate", "limit_cycle", "library", "plan_execute"]
 EventType = Literal["queued", "started", "progress", "succeeded", "failed", "cancelled"]
 
 TimeLimit = Field(None, gt=0.0, le=86_400.0,
@@ -34,8 +34,10 @@ class LimitCycleJobRequest(LimitCycleRequest):
 
 
 class JobProgress(BaseModel):
-    unit: str = Field(description="'steps' (simulate) or 'evaluations' (return-map calls)")
-    done: int = Field(description="steps completed / return-map evaluations started")
+    unit: str = Field(description="'steps' (simulate, plan execution), 'evaluations' "
+                                  "(return-map calls) or 'primitives' (library build)")
+    done: int = Field(description="steps completed / return-map evaluations started / "
+                                  "primitives analysed")
     total: int | None = Field(description="steps asked for; null when not known ahead")
     fraction: float | None = Field(description="done / total, when total is known")
     t: float | None = Field(description="simulated time reached [s]")

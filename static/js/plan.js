@@ -2,14 +2,16 @@
 // terrain profile with footholds and per-step speed bands; planners compared side by side
 // (time, nodes, success); receding-horizon execution played in the 3D view.
 //
-// Endpoints: GET /api/libraries, POST /api/libraries (a job), POST /api/plan,
-// POST /api/plan/execute (a job). On a server without them the panel says so.
+// Endpoints: GET /api/libraries, POST /api/libraries (a job), GET /api/plan/planners,
+// POST /api/plan (once per planner compared), POST /api/plan/execute (a job whose stored
+// result plays in the 3D view). On a server without them the panel says so.
 
 import * as api from "./api.js";
 import { el, field, fmt, setStatus, showFieldErrors } from "./dom.js";
 import { JobProgress } from "./jobs.js";
 import { ProfileView, TerrainForm, generate } from "./terrain.js";
 
+// Labels of the server's planners (GET /api/plan/planners gives their descriptions).
 const PLANNERS = [
   ["greedy", "greedy depth-first [MU13]"],
   ["best_first", "best-first, no heuristic"],
@@ -54,6 +56,10 @@ export class Planner {
       goal_x: field({ id: "plan-goal", name: "x", label: "Goal: reach x", unit: "m", value: s.goal_x, onChange: () => this._read() }),
       z0: field({ id: "plan-z0", name: "z", label: "Entry speed θ̇0²", unit: "rad²/s²", value: s.z0 ?? "", optional: true,
                   hint: "empty: the library's nominal speed", onChange: () => this._read() }),
+      exec_planner: field({ id: "plan-exec-planner", name: "planner", label: "Execute with", value: s.exec_planner,
+                            options: PLANNERS, onChange: () => this._read() }),
+      horizon: field({ id: "plan-horizon", name: "horizon", label: "Replanning horizon", unit: "steps", value: s.horizon ?? "",
+                       optional: true, min: 1, step: 1, hint: "empty: plan to the goal every step", onChange: () => this._read() }),
     });
     this.plannerBoxes = PLANNERS.map(([name, text]) => field({ id: `plan-${name}`, name, label: text, type: "checkbox",
                                                                 value: s.planners.includes(name), onChange: () => this._read() }));
@@ -72,10 +78,12 @@ export class Planner {
         el("div", { class: "field-grid" }, f.library.root, f.cost.root, f.goal_x.root, f.z0.root),
         el("div", { class: "actions" }, this.buildButton), this.libJob.root, this.libStatus,
         el("fieldset", {}, el("legend", { text: "Planners to compare" }), ...this.plannerBoxes.map((b) => b.root)),
+        el("div", { class: "field-grid" }, f.exec_planner.root, f.horizon.root),
         el("div", { class: "actions" }, this.planButton, this.execButton), this.status, this.execJob.root),
       el("div", { class: "card table-wrap" }, el("h3", { text: "Planners side by side" }), this.compare),
       el("div", { class: "card" }, el("h3", { text: "Execution" }), this.execOut));
     this.loadLibraries();
+    this.loadPlanners();
     this.drawTerrain();
   }
 
@@ -87,6 +95,8 @@ export class Planner {
       p.cost = f.cost.input.value;
       p.goal_x = f.goal_x.value();
       p.z0 = f.z0.value();
+      p.exec_planner = f.exec_planner.input.value;
+      p.horizon = f.horizon.value();
       p.planners = PLANNERS.filter((_, i) => this.plannerBoxes[i].value()).map(([n]) => n);
     });
   }
@@ -98,9 +108,23 @@ export class Planner {
     this.f.cost.input.value = s.cost;
     this.f.goal_x.input.value = s.goal_x;
     this.f.z0.input.value = s.z0 ?? "";
+    this.f.exec_planner.input.value = s.exec_planner;
+    this.f.horizon.input.value = s.horizon ?? "";
     PLANNERS.forEach(([n], i) => { this.plannerBoxes[i].input.checked = s.planners.includes(n); });
     if (s.library) this.f.library.input.value = s.library;
     this.drawTerrain();
+  }
+
+  /** The server's planner descriptions, as tooltips of the checkboxes. */
+  async loadPlanners() {
+    if (!api.has("/api/plan/planners", "get")) return;
+    try {
+      const { planners } = await api.get("/api/plan/planners");
+      const text = Object.fromEntries(planners.map((p) => [p.name, p.description]));
+      PLANNERS.forEach(([n], i) => { if (text[n]) this.plannerBoxes[i].root.title = text[n]; });
+    } catch {
+      // descriptions are a courtesy; the panel works without them
+    }
   }
 
   async loadLibraries() {
@@ -112,9 +136,9 @@ export class Planner {
       const libs = await api.get("/api/libraries");
       this.libraries = libs;
       this.f.library.input.replaceChildren(...libs.map((l) => el("option", {
-        value: l.id ?? l.name, text: `${l.name ?? l.id} (${l.size ?? l.primitives ?? "?"} primitives)` })));
+        value: l.id, text: `${l.name} (${l.feasible} of ${l.size} primitives feasible)` })));
       const want = this.store.s.plan.library;
-      if (want && libs.some((l) => (l.id ?? l.name) === want)) this.f.library.input.value = want;
+      if (want && libs.some((l) => l.id === want)) this.f.library.input.value = want;
       this._read();
       setStatus(this.libStatus, libs.length ? "" : "No library yet: build one.", libs.length ? "info" : "warn");
     } catch (err) {
@@ -150,9 +174,11 @@ export class Planner {
     }
   }
 
+  /** The POST /api/plan body for one planner (the server's default start unless z0 is set). */
   request(planner) {
     const s = this.store.s.plan;
-    const body = { library: s.library, terrain: s.terrain, planner, cost: s.cost, goal: { x: s.goal_x } };
+    const body = { terrain: s.terrain, planner, cost: s.cost, goal: { x: s.goal_x } };
+    if (s.library) body.library = s.library;
     if (s.z0 !== null) body.start = { z: s.z0 };
     return body;
   }
@@ -201,11 +227,12 @@ export class Planner {
     const data = { ...this.course };
     if (p && p.footholds) {
       data.footholds = p.footholds;
-      const bands = p.intervals || p.entry_intervals || null;
-      const scale = Math.max(...p.z_plus, ...(bands ? bands.map((b) => (b[1] === null ? 0 : b[1])) : []));
+      // intervals[k] = [z_lo, z_hi] of step k (z_hi null: unbounded above).
+      const bands = p.intervals;
+      const scale = Math.max(...p.z_plus, ...bands.map((b) => (b[1] === null ? 0 : b[1])));
       data.bands = p.z_plus.map((z, k) => ({
         x0: p.footholds[k][0], x1: p.footholds[k + 1][0], y: Math.max(p.footholds[k][1], p.footholds[k + 1][1]), z,
-        lo: bands ? bands[k][0] : z, hi: bands ? (bands[k][1] === null ? Infinity : bands[k][1]) : z, scale,
+        lo: bands[k][0], hi: bands[k][1] === null ? Infinity : bands[k][1], scale,
       }));
     }
     this.profile.set(data);
@@ -217,16 +244,21 @@ export class Planner {
       setStatus(this.status, api.notAvailable("Execution", "POST /api/plan/execute"), "warn");
       return;
     }
-    const best = this.plans.find((p) => p.status === "success");
+    const s = this.store.s.plan;
     this.execButton.disabled = true;
     try {
-      const { job, result } = await this.execJob.run("/api/plan/execute", this.request(best.planner));
+      const body = { ...this.request(s.exec_planner), horizon: s.horizon };
+      const { job, result } = await this.execJob.run("/api/plan/execute", body);
       if (!result) {
         setStatus(this.status, `Execution ${job.status}: ${job.message}`, "warn");
         return;
       }
-      this.execOut.replaceChildren(el("p", { id: "exec-status", "data-status": result.status, text: `${result.status}: ${result.message}` }));
+      this.execOut.replaceChildren(
+        el("p", { id: "exec-status", "data-status": result.status, text: `${result.status}: ${result.message}` }),
+        el("p", { id: "exec-summary", text: `${result.steps.length} steps walked in the full simulation; largest relative `
+                  + `error of the predicted impact speeds θ̇⁻: ${result.max_speed_error.toExponential(1)}` }));
       this.root.dataset.executed = result.status;
+      this.execOut.dataset.footholds = String(result.footholds.length);
       if (result.result_id) await this.viz.show(result.result_id);
     } catch (err) {
       setStatus(this.status, err.message, "error");

@@ -32,6 +32,7 @@ export function defaultScenario() {
       goal_x: 4.0,
       z0: null,
       horizon: 3,
+      exec_planner: "best_first_viability",
     },
   };
 }
