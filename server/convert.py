@@ -22,11 +22,14 @@ from server.schemas.terrain_result import TerrainResult
 
 @dataclass(frozen=True, eq=False)
 class WalkContext:
-    """What the 3D view needs besides a walk's samples (which are the table's columns)."""
+    """What the 3D view needs besides a walk's samples (which are the table's columns,
+    or ``samples`` — a :data:`TRAJECTORY_COLUMNS` table — when the result's own table is
+    something else, as a limit cycle's eigenvalues are)."""
 
     model: CompassGait
     terrain: Terrain
     footholds: np.ndarray | None = None
+    samples: np.ndarray | None = None
 
 
 @dataclass(frozen=True, eq=False)
@@ -111,16 +114,24 @@ def simulation_output(sim: Simulation, model: CompassGait, terrain: Terrain,
                        "dq": _pairs(sim.dq), "torque": sim.torque.tolist(),
                        "energy": sim.energy.tolist(), "stance_foot": _pairs(sim.stance_foot)},
     })
-    pts = model.points(sim.q, sim.stance_foot)
-    table = np.column_stack([sim.t, sim.step, sim.q, sim.dq, sim.torque, sim.energy,
-                             sim.stance_foot, pts["hip"], pts["swing_foot"]])
     return Output("simulation", body.__pydantic_serializer__.to_json(body), TRAJECTORY_COLUMNS,
-                  table, {"status": sim.status.value, "message": sim.message,
-                          "steps": len(sim.steps)}, WalkContext(model, terrain))
+                  trajectory_table(sim, model), {"status": sim.status.value,
+                                                 "message": sim.message,
+                                                 "steps": len(sim.steps)},
+                  WalkContext(model, terrain))
+
+
+def trajectory_table(sim: Simulation, model: CompassGait) -> np.ndarray:
+    """A simulation's samples as a :data:`TRAJECTORY_COLUMNS` table."""
+    pts = model.points(sim.q, sim.stance_foot)
+    return np.column_stack([sim.t, sim.step, sim.q, sim.dq, sim.torque, sim.energy,
+                            sim.stance_foot, pts["hip"], pts["swing_foot"]])
 
 
 def limit_cycle_output(cycle: LimitCycle, model: CompassGait, terrain: Terrain,
-                       result_id: str) -> Output:
+                       result_id: str, walk: Simulation | None = None) -> Output:
+    """The cycle's JSON and eigenvalue table; ``walk`` (a few periods walked from the fixed
+    point) makes it showable in the 3D view."""
     eig = np.asarray(cycle.eigenvalues, dtype=complex)
     residual = cycle.residual if np.isfinite(cycle.residual) else None
     body = LimitCycleResult.model_validate({
@@ -134,9 +145,11 @@ def limit_cycle_output(cycle: LimitCycle, model: CompassGait, terrain: Terrain,
         "iterations": cycle.iterations, "residual": residual,
     })
     table = np.column_stack([np.arange(eig.size), eig.real, eig.imag, np.abs(eig)])
+    context = None if walk is None else WalkContext(model, terrain,
+                                                    samples=trajectory_table(walk, model))
     return Output("limit_cycle", body.__pydantic_serializer__.to_json(body),
                   ("index", "re", "im", "modulus"), table,
-                  {"status": cycle.status.value, "message": cycle.message})
+                  {"status": cycle.status.value, "message": cycle.message}, context)
 
 
 def terrain_extent(terrain: Terrain) -> tuple[float, float]:

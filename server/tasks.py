@@ -24,6 +24,9 @@ from server.tasks_planning import TASKS as PLANNING_TASKS
 
 Progress = Callable[[dict[str, Any]], None]
 
+#: Periods walked from a limit cycle's fixed point so the 3D view can show it.
+CYCLE_WALK_STEPS = 4
+
 #: Least wall-clock time between two progress reports [s].
 PROGRESS_INTERVAL = 0.1
 
@@ -89,7 +92,11 @@ def run_limit_cycle(model: CompassGait, q_guess: np.ndarray, dq_guess: np.ndarra
                              **options)
     if progress is not None:
         ctrl.report(ctrl.count, None)
-    return limit_cycle_output(cycle, model, terrain, result_id)
+    walk = None
+    if cycle.converged:  # a few periods from the fixed point, for the 3D view
+        walk = simulate(model, cycle.q, cycle.dq, terrain=terrain,
+                        controller=_controller(controller, model), steps=CYCLE_WALK_STEPS)
+    return limit_cycle_output(cycle, model, terrain, result_id, walk)
 
 
 def run_terrain(terrain: Terrain, x_min: float | None, x_max: float | None, samples: int,

@@ -18,7 +18,7 @@ import numpy as np
 from fastapi import APIRouter, HTTPException
 
 from gaitcore import CompassGait, Terrain
-from server.convert import Output
+from server.convert import TRAJECTORY_COLUMNS, Output
 from server.errors import json_error_responses
 from server.results import ResultStore
 from server.settings import Settings
@@ -74,8 +74,10 @@ class StoredWalk:
 
 def stored_walk(out: Output) -> StoredWalk:
     assert out.walk is not None
-    col = {name: i for i, name in enumerate(out.columns)}
-    table = out.table.reshape(-1, len(out.columns))
+    columns = out.columns if out.walk.samples is None else TRAJECTORY_COLUMNS
+    col = {name: i for i, name in enumerate(columns)}
+    source = out.table if out.walk.samples is None else out.walk.samples
+    table = source.reshape(-1, len(columns))
 
     def cols(*names: str) -> np.ndarray:
         return table[:, [col[n] for n in names]]
@@ -99,8 +101,8 @@ def walk_lookup(store: Callable[[], ResultStore]) -> Callable[[str], StoredWalk]
         if out.walk is None:
             hint = (": walk it with POST /api/plan/execute" if out.kind == "plan" else "")
             raise HTTPException(422, f"result {result_id!r} is a {out.kind.replace('_', ' ')}, "
-                                     "not a walk: only simulation and plan execution results "
-                                     f"can be shown{hint}")
+                                     "not a walk: only simulations, plan executions and "
+                                     f"converged limit cycles can be shown{hint}")
         return stored_walk(out)
 
     return lookup
@@ -109,6 +111,8 @@ def walk_lookup(store: Callable[[], ResultStore]) -> Callable[[str], StoredWalk]
 SHOW_EXAMPLES = {
     "all": {"summary": "Show a stored simulation to every open viewer",
             "value": {"result_id": "<result_id of a POST /api/simulate response>"}},
+    "cycle": {"summary": "Show a limit cycle (a few periods from its fixed point)",
+              "value": {"result_id": "<result_id of a POST /api/limit-cycle response>"}},
     "execution": {"summary": "Show a plan execution, with its footholds",
                   "value": {"result_id": "<result_id of a POST /api/plan/execute job>"}},
 }

@@ -78,6 +78,26 @@ def test_exports_of_a_simulation(client, walk_id):
     assert b"window.__VISER_EMBED_DATA__=" in r.content
 
 
+def test_a_limit_cycle_is_shown_as_periods_from_its_fixed_point(client):
+    body = {"model": "goswami", "terrain": {"kind": "slope", "angle": 0.0525},
+            "guess": {"convention": "drake", "x": [-0.2, 0.3, 1.0, 0.4]}}
+    cycle = client.post("/api/limit-cycle", json=body).json()
+    assert cycle["converged"]
+    out = client.app.state.services.store.get(cycle["result_id"])
+    walk = stored_walk(out)
+    # The shown walk starts at the fixed point and repeats it: every impact, one period.
+    np.testing.assert_allclose(walk.simulation.q[0], cycle["q"], atol=1e-12)
+    impacts = np.flatnonzero(np.diff(walk.simulation.step) > 0)
+    assert impacts.size == 4
+    np.testing.assert_allclose(np.diff(walk.simulation.t[impacts]), cycle["period"], atol=1e-6)
+    r = client.post("/api/viz/show", json={"result_id": cycle["result_id"]})
+    assert r.status_code == 200, r.text
+    r = client.get(f"/api/viz/export/{cycle['result_id']}.html")
+    assert r.status_code == 200 and b"window.__VISER_EMBED_DATA__=" in r.content
+    # Its CSV is still the eigenvalue table.
+    assert client.get(f"/api/results/{cycle['result_id']}.csv").text.startswith("index,re,")
+
+
 def test_unknown_and_non_walk_results(client):
     for method, path in (("POST", "/api/viz/show"), ("GET", "/api/viz/export/abc.viser"),
                          ("GET", "/api/viz/export/abc.html")):
