@@ -28,16 +28,7 @@ import numpy as np
 from gaitcore.impact import relabel
 from gaitcore.model import CompassGait
 from gaitcore.terrain import Terrain
-
-
-def _finite(name: str, value: float) -> float:
-    try:
-        out = float(value)
-    except (TypeError, ValueError) as exc:
-        raise ValueError(f"{name} must be a number, got {value!r}") from exc
-    if not math.isfinite(out):
-        raise ValueError(f"{name} must be finite, got {value!r}")
-    return out
+from gaitcore.validation import finite as _finite
 
 
 def _check_range(theta0: float, thetaf: float) -> tuple[float, float]:

@@ -16,6 +16,8 @@ from typing import Any
 
 import numpy as np
 
+from gaitcore.validation import finite as _finite
+
 
 def _finite_array(name: str, values: Any, ndim: int = 1) -> np.ndarray:
     try:
@@ -27,16 +29,6 @@ def _finite_array(name: str, values: Any, ndim: int = 1) -> np.ndarray:
     if not np.all(np.isfinite(arr)):
         raise ValueError(f"{name} must contain only finite numbers")
     return arr
-
-
-def _finite(name: str, value: Any) -> float:
-    try:
-        out = float(value)
-    except (TypeError, ValueError) as exc:
-        raise ValueError(f"{name} must be a number, got {value!r}") from exc
-    if not math.isfinite(out):
-        raise ValueError(f"{name} must be finite, got {value!r}")
-    return out
 
 
 def _increasing(name: str, x: np.ndarray) -> None:
