@@ -128,7 +128,7 @@ class _Dynamics:
         return dy + self.tan * dx  # h(x) = h0 − tan(γ)·x, and the stance foot is on it
 
     def events(self, x: np.ndarray) -> np.ndarray:
-        """(n, 3): guard, fall, backwards — ``the functions of ``gaitcore.swing.SwingEvents``."""
+        """(n, 3): guard, fall, backwards — the functions of ``gaitcore.swing.SwingEvents``."""
         dx, dy = self.swing_foot(x)
         guard = np.maximum(dy + self.tan * dx, self.rule.min_step_length - dx)
         hx, hy = -self.l * np.cos(x[:, 0]), self.l * np.sin(x[:, 0])
