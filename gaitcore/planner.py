@@ -36,6 +36,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from gaitcore.feasibility import StepMap, sequence_interval
+from gaitcore.footholds import FootholdRules, Footholds
 from gaitcore.primitives import PrimitiveLibrary
 from gaitcore.terrain import Terrain
 
@@ -68,25 +69,6 @@ class Goal:
 
     x: float | None = None
     steps: int | None = None
-
-
-@dataclass(frozen=True)
-class FootholdRules:
-    """What makes a foothold valid.
-
-    Attributes:
-        edge_margin: the landing point keeps this far from every riser and gap [m].
-        clearance: the swing foot stays this far above the terrain ahead of the stance
-            foot until it reaches the landing block [m].
-        min_step_length: the swing foot is checked only this far ahead of the stance
-            foot, as in the simulator's guard [m].
-        height_tolerance: the landing height must match the primitive's [m].
-    """
-
-    edge_margin: float = 0.03
-    clearance: float = 0.005
-    min_step_length: float = 0.05
-    height_tolerance: float = 1e-6
 
 
 @dataclass(frozen=True, eq=False)
@@ -137,12 +119,7 @@ class _Search:
             library, terrain, rules, cost, goal)
         self.lengths = library.configurations[:, 0]
         self.heights = library.configurations[:, 1]
-        self.risers = np.sort(terrain.risers())
-        # Edges where the contact surface really jumps: the swing foot must pass above them.
-        eps = 1e-9
-        jump = np.abs(terrain.contact_height(self.risers + eps)
-                      - terrain.contact_height(self.risers - eps)) > rules.height_tolerance
-        self.steps = self.risers[jump]
+        self.footholds = Footholds(library, terrain, rules)
         m = library.model
         self.weight = m.total_mass * m.gravity
         self.l_max = float(self.lengths.max())
@@ -159,69 +136,13 @@ class _Search:
         ends = lib.end[ks]
         x_new = x + self.lengths[ends]
         h_new = h + self.heights[ends]
-        ok = (self._footholds(x_new, h_new) & self._clearance(ks, x, h, h_new)
-              & self._touchdown(ks, x, x_new))
+        ok = self.footholds.valid(ks, x, h, x_new, h_new)
         if not ok.any():
             return None
         ks, ends, x_new, h_new = ks[ok], ends[ok], x_new[ok], h_new[ok]
         z_minus = lib.gamma_f[ks] * z + lib.psi_f[ks]
         z_next = lib.delta[ends] ** 2 * z_minus
         return ks, x_new, h_new, z_next, z_minus
-
-    def _footholds(self, x: np.ndarray, h: np.ndarray) -> np.ndarray:
-        r, t = self.rules, self.terrain
-        m = r.edge_margin
-        ok = np.abs(t.height(x) - h) <= r.height_tolerance
-        ok &= t.landable(x) & t.landable(x - m) & t.landable(x + m)
-        if self.risers.size:
-            i = np.searchsorted(self.risers, x)
-            left = self.risers[np.clip(i - 1, 0, self.risers.size - 1)]
-            right = self.risers[np.clip(i, 0, self.risers.size - 1)]
-            ok &= (np.abs(x - left) >= m) & (np.abs(right - x) >= m)
-        return ok
-
-    def _clearance(self, ks: np.ndarray, x: float, h: float, h_new: np.ndarray) -> np.ndarray:
-        """The swing foot stays above the terrain ahead of the stance foot until it lands:
-        ``clearance`` above every other block, strictly above the landing block (which it
-        descends onto), and touching down only at the end of the step. Sampled on the
-        path table, and exactly (by interpolation along the path) at every riser."""
-        r = self.rules
-        path = self.lib.foot_path[ks]                      # (k, T, 2) relative to stance
-        xs, ys = x + path[..., 0], h + path[..., 1]
-        ground = self.terrain.contact_height(xs)
-        landing = np.abs(ground - h_new[:, None]) <= r.height_tolerance
-        need = ground + np.where(landing, 1e-9, r.clearance)
-        check = path[..., 0] >= r.min_step_length
-        check[:, -1] = False                               # the touchdown itself
-        ok = np.all(~check | (ys >= need), axis=1)
-        lo, hi = x + r.min_step_length - 1e-9, float(xs.max())
-        for edge in self.steps[(self.steps > lo) & (self.steps < hi)]:
-            ok &= self._over_riser(xs, ys, float(edge)) >= self._riser_top(edge) + r.clearance
-        return ok
-
-    def _over_riser(self, xs: np.ndarray, ys: np.ndarray, edge: float) -> np.ndarray:
-        """Lowest height of each path where it crosses ``x = edge`` (``inf`` if it does not)."""
-        x0, x1, y0, y1 = xs[:, :-1], xs[:, 1:], ys[:, :-1], ys[:, 1:]
-        crosses = (x0 - edge) * (x1 - edge) <= 0.0
-        with np.errstate(divide="ignore", invalid="ignore"):
-            t = np.where(x1 != x0, (edge - x0) / (x1 - x0), 0.0)
-        y = np.where(crosses, y0 + np.clip(t, 0.0, 1.0) * (y1 - y0), np.inf)
-        return y.min(axis=1)
-
-    def _riser_top(self, edge: float) -> float:
-        return float(np.max(self.terrain.contact_height(np.array([edge - 1e-9, edge + 1e-9]))))
-
-    def _touchdown(self, ks: np.ndarray, x: float, x_new: np.ndarray) -> np.ndarray:
-        """The landing surface must begin beyond the point from which the swing foot
-        stays above it (else the foot strikes it early, off the planned foothold)."""
-        if self.risers.size:
-            i = np.searchsorted(self.risers, x_new) - 1
-            left = np.where(i >= 0, self.risers[np.maximum(i, 0)], -np.inf)
-        else:
-            left = np.full(x_new.shape, -np.inf)
-        reach = self.lib.touchdown_from[ks]
-        clear = reach <= self.lib.spec.min_step_length + 1e-12  # never low: nothing to strike
-        return clear | (left >= x + reach - 1e-12)
 
     # -- costs and heuristics ----------------------------------------------------------
     def step_costs(self, ks: np.ndarray, z: float) -> np.ndarray:
