@@ -2,7 +2,6 @@
 settings and packaging."""
 
 import re
-import socket
 import tomllib
 from pathlib import Path
 
@@ -10,6 +9,7 @@ import pytest
 
 pytest.importorskip("fastapi")
 from fastapi.testclient import TestClient
+from viz_helpers import free_port
 
 from gaitcore import CompassGait, __version__
 from server import create_app
@@ -18,15 +18,9 @@ from server.settings import Settings
 ROOT = Path(__file__).resolve().parents[1]
 
 
-def _free_port() -> int:
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
-
-
 @pytest.fixture(scope="module")
 def client():
-    with TestClient(create_app(Settings(viz_port=_free_port()))) as c:
+    with TestClient(create_app(Settings(viz_port=free_port()))) as c:
         yield c
 
 

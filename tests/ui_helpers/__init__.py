@@ -8,16 +8,17 @@ import json
 import os
 import shutil
 import signal
-import socket
 import subprocess
 import sys
 import time
 import urllib.error
 import urllib.request
-from collections.abc import Callable, Iterator
+from collections.abc import Iterator
 from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
+
+from viz_helpers import free_port, wait_for  # noqa: F401 - wait_for is re-exported
 
 ROOT = Path(__file__).resolve().parents[2]
 ARTIFACTS = ROOT / "test-artifacts"
@@ -30,12 +31,6 @@ PHONE = {"width": 390, "height": 844}
 
 def chromium() -> str | None:
     return shutil.which("chromium")
-
-
-def free_port() -> int:
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
 
 
 @dataclass(frozen=True)
@@ -58,12 +53,14 @@ class Server:
 
 
 @contextmanager
-def running_server() -> Iterator[Server]:
-    """``gait-explorer serve`` on a free port with the 3D view on another, stopped after."""
+def running_server(viz: bool = True) -> Iterator[Server]:
+    """``gait-explorer serve`` on a free port with the 3D view on another (or none),
+    stopped after."""
     port, viz_port = free_port(), free_port()
+    view = ["--viz-port", str(viz_port)] if viz else ["--no-viz"]
     proc = subprocess.Popen(
-        [sys.executable, "-m", "server.cli", "serve", "--port", str(port), "--viz-port",
-         str(viz_port), "--log-level", "warning"], cwd=ROOT, stdout=subprocess.PIPE,
+        [sys.executable, "-m", "server.cli", "serve", "--port", str(port), *view,
+         "--log-level", "warning"], cwd=ROOT, stdout=subprocess.PIPE,
         stderr=subprocess.STDOUT, text=True, start_new_session=True)
     url = f"http://127.0.0.1:{port}"
     try:
@@ -86,17 +83,6 @@ def running_server() -> Iterator[Server]:
         except subprocess.TimeoutExpired:
             os.killpg(proc.pid, signal.SIGKILL)
             proc.wait(10)
-
-
-def wait_for(predicate: Callable[[], object], timeout: float = 30.0, what: str = "") -> object:
-    """Poll until ``predicate()`` is truthy (a readiness wait, not a speed assertion)."""
-    deadline = time.monotonic() + timeout
-    while time.monotonic() < deadline:
-        value = predicate()
-        if value:
-            return value
-        time.sleep(0.05)
-    raise AssertionError(f"timed out after {timeout} s waiting for {what or predicate}")
 
 
 def scenario(page) -> dict:
