@@ -1,12 +1,20 @@
 """Benchmark: footstep planners over seeded block courses, and library generation.
 
 For each planner, on the same seeded courses and goals: success rate, median and p95
-planning wall time, median nodes expanded, for libraries of ~100 and ~1000 primitives.
-Courses: blocks 0.4–1.0 m long with height changes in 2.5 cm steps up to ±5 cm (heights
-within ±5 cm), goals x = 10 m and 100 footsteps; and a milder course (heights within
-±2.5 cm), goal x = 3 m. Then the library generation time on all cores against one
-process (the baseline, same run), and the receding-horizon success rate in the full
-simulation.
+planning wall time, median nodes expanded, for libraries of ~100 and ~1000 primitives
+(and the 3600-primitive default library, four shapes). Courses: blocks 0.4–1.0 m long with
+height changes in 2.5 cm steps up to ±5 cm (heights within ±5 cm), goals x = 10 m and 100
+footsteps; and milder courses (heights within ±2.5 cm), the same goals. Each course has 3 m
+of flat run-up; the walker starts 2.9 m before the first block.
+
+``viable`` counts the courses on which a plan exists at all for that library: the
+terrain-aware backward recursion (:mod:`gaitcore.viability`) is exact, so a course it
+rejects has no plan in the library, and no planner can do better. Its time ("map") is
+spent once per terrain and goal; ``best_first_viability`` is timed with the map built
+(first plan) and reused (a replan).
+
+Then the library generation time on all cores against one process (the baseline, same
+run), and the receding-horizon success rate in the full simulation.
 
 Run: ``python benchmarks/bench_planner.py [--courses N] [--execute N]``.
 """
@@ -27,49 +35,87 @@ from gaitcore import CompassGait, random_blocks
 from gaitcore.execute import execute
 from gaitcore.planner import PLANNERS, Goal, Start, plan
 from gaitcore.primitives import LibrarySpec, build_library
+from gaitcore.viability import viability_map
 
 MODEL = CompassGait.heavy_hip()
 HEIGHTS = (-0.05, -0.025, 0.0, 0.025, 0.05)
+STRONG = ((-1.5, -1.5),)
 LIBRARIES = {
     "100 (2 lengths × 5 heights, 1 shape)": LibrarySpec(
-        step_lengths=(0.3, 0.4), height_changes=HEIGHTS, shapes=((-0.6, -0.45),)),
-    "900 (6 lengths × 5 heights, 1 shape)": LibrarySpec(shapes=((-0.6, -0.45),)),
+        step_lengths=(0.3, 0.4), height_changes=HEIGHTS, shapes=STRONG),
+    "900 (6 lengths × 5 heights, 1 shape)": LibrarySpec(shapes=STRONG),
+    "3600 (the default: 6 × 5, 4 shapes)": LibrarySpec(),
 }
 #: name → (largest height change, height band, goals)
 COURSES = {
     "±5 cm": (0.05, 0.05, (("x = 10 m", Goal(x=10.0)), ("100 steps", Goal(steps=100)))),
-    "±2.5 cm": (0.025, 0.025, (("x = 3 m", Goal(x=3.0)),)),
+    "±2.5 cm": (0.025, 0.025, (("x = 10 m", Goal(x=10.0)), ("100 steps", Goal(steps=100)))),
 }
+RUN_UP = 3.0
 
 
 def course(seed: int, change: float, band: float):
-    return random_blocks(seed=seed, length=40.0, block_length=(0.4, 1.0),
-                         height_change=(-change, change), height_step=0.025, max_height=band)
+    return random_blocks(seed=seed, length=60.0, block_length=(0.4, 1.0),
+                         height_change=(-change, change), height_step=0.025, max_height=band,
+                         run_up=RUN_UP)
 
 
 def start_for(lib) -> Start:
+    """Stance 2.9 m before the first block in the 0.3 m flat configuration, at the entry
+    speed of the fastest steady gait there: the highest restricted fixed point of the
+    flat periodic primitives, cut to its own admissible interval."""
     c = lib.configuration_of(0.3, 0.0)
     k = np.flatnonzero((lib.start == c) & (lib.end == c) & lib.feasible)
-    return Start(-0.9, c, float(0.5 * (lib.z_lo[k].max() + lib.z_hi[k].min())))
+    d2 = lib.delta[c] ** 2
+    z_star = d2 * lib.psi_f[k] / (1.0 - d2 * lib.gamma_f[k])
+    return Start(0.1 - RUN_UP, c, float(np.clip(z_star, lib.z_lo[k], lib.z_hi[k]).max()))
+
+
+def _target(start: Start, goal: Goal, lib) -> float:
+    if goal.x is not None:
+        return goal.x
+    return start.x + goal.steps * float(lib.configurations[:, 0].min())
+
+
+def _row(name, cname, gname, planner, runs, n):
+    ms = np.array([r.wall_time for r in runs]) * 1e3
+    ok = sum(r.ok for r in runs)
+    print(f"{name:40s} {cname:8s} {gname:9s} {planner:28s} {ok:4d}/{n:<3d} "
+          f"{np.median(ms):8.1f} {np.percentile(ms, 95):8.1f} "
+          f"{int(np.median([r.nodes_expanded for r in runs])):7d}", flush=True)
 
 
 def planner_table(n_courses: int) -> None:
     print(f"Planning, {n_courses} seeded courses per row, time limit 1 s, walker heavy_hip")
-    print(f"{'library':38s} {'course':8s} {'goal':9s} {'planner':22s} {'success':>8s} "
+    print(f"{'library':40s} {'course':8s} {'goal':9s} {'planner':28s} {'success':>8s} "
           f"{'p50 ms':>8s} {'p95 ms':>8s} {'nodes':>7s}")
     for name, spec in LIBRARIES.items():
         lib = build_library(MODEL, spec)
         start = start_for(lib)
         for cname, (change, band, goals) in COURSES.items():
+            terrains = [course(s, change, band) for s in range(n_courses)]
             for gname, goal in goals:
+                maps, viable = [], 0
+                for t in terrains:
+                    t0 = time.perf_counter()
+                    vmap = viability_map(lib, t, start.x, _target(start, goal, lib))
+                    maps.append(time.perf_counter() - t0)
+                    viable += bool(vmap.contains(start.x, start.configuration, start.z))
+                print(f"{name:40s} {cname:8s} {gname:9s} {'(viable: a plan exists)':28s} "
+                      f"{viable:4d}/{n_courses:<3d} {np.median(maps) * 1e3:8.1f} "
+                      f"{np.percentile(maps, 95) * 1e3:8.1f} {'map':>7s}", flush=True)
                 for p in PLANNERS:
-                    runs = [plan(lib, course(s, change, band), start, goal, planner=p,
-                                 time_limit=1.0) for s in range(n_courses)]
-                    ms = np.array([r.wall_time for r in runs]) * 1e3
-                    ok = sum(r.ok for r in runs)
-                    print(f"{name:38s} {cname:8s} {gname:9s} {p:22s} {ok:4d}/{n_courses:<3d} "
-                          f"{np.median(ms):8.1f} {np.percentile(ms, 95):8.1f} "
-                          f"{int(np.median([r.nodes_expanded for r in runs])):7d}", flush=True)
+                    if p == "best_first_viability":
+                        first, again = [], []
+                        for t in terrains:
+                            first.append(plan(lib, t, start, goal, planner=p, time_limit=1.0))
+                            again.append(plan(lib, t, start, goal, planner=p, time_limit=1.0))
+                        _row(name, cname, gname, p + " (first)", first, n_courses)
+                        _row(name, cname, gname, p + " (replan)", again, n_courses)
+                        continue
+                    runs = [plan(lib, t, start, goal, planner=p, time_limit=1.0)
+                            for t in terrains]
+                    _row(name, cname, gname, p, runs, n_courses)
 
 
 def generation_table() -> None:
@@ -84,22 +130,29 @@ def generation_table() -> None:
 
 
 def execution_table(n: int) -> None:
-    lib = build_library(MODEL, LIBRARIES["900 (6 lengths × 5 heights, 1 shape)"])
-    start = start_for(lib)
-    print(f"\nReceding horizon in the full simulation, {n} courses, 900-primitive library, "
-          "best_first_viability, horizon 10 steps")
-    for cname, (change, band, goals) in COURSES.items():
-        goal = goals[0][1]
-        t0, ok, errs = time.perf_counter(), 0, []
-        for s in range(n):
-            run = execute(lib, course(s, change, band), start, goal,
-                          planner="best_first_viability", horizon=10, sample_dt=None,
-                          plan_options={"time_limit": 1.0})
-            ok += run.ok
-            errs.append(run.max_speed_error)
-        print(f"  {cname:8s} {goals[0][0]}: {ok}/{n} walked to the goal; max |θ̇ predicted − "
-              f"simulated| / θ̇ "
-              f"= {max(errs):.1e}; {time.perf_counter() - t0:.0f} s")
+    print(f"\nReceding horizon in the full simulation, {n} courses, best_first_viability "
+          "replanning to the goal after every step (map reused)")
+    for name in ("900 (6 lengths × 5 heights, 1 shape)", "3600 (the default: 6 × 5, 4 shapes)"):
+        lib = build_library(MODEL, LIBRARIES[name])
+        start = start_for(lib)
+        for cname, (change, band, goals) in COURSES.items():
+            gname, goal = goals[0]
+            t0, ok, viable, errs, where = time.perf_counter(), 0, 0, [], {}
+            for s in range(n):
+                t = course(s, change, band)
+                vmap = viability_map(lib, t, start.x, _target(start, goal, lib))
+                viable += bool(vmap.contains(start.x, start.configuration, start.z))
+                run = execute(lib, t, start, goal, planner="best_first_viability",
+                              sample_dt=None, plan_options={"time_limit": 5.0})
+                ok += run.ok
+                where[run.status.value] = where.get(run.status.value, 0) + 1
+                if run.steps:
+                    errs.append(run.max_speed_error)
+            print(f"  {name}, {cname} {gname}: {ok}/{n} walked to the goal "
+                  f"({viable} viable at the start); outcomes {where}; max |θ̇ predicted − "
+                  f"simulated| / θ̇ = {max(errs, default=float('nan')):.1e}; "
+                  f"{time.perf_counter() - t0:.0f} s",
+                  flush=True)
 
 
 def main() -> None:

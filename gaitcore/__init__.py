@@ -66,6 +66,7 @@ from gaitcore.terrain import (
     terrain_from_dict,
 )
 from gaitcore.terrain_generators import generate_terrain, random_blocks, random_stones, stairs
+from gaitcore.viability import ViabilityMap, viability_map
 from gaitcore.zero_dynamics import (
     AdmissibleInterval,
     Limit,
@@ -127,6 +128,7 @@ __all__ = [
     "SweepResult",
     "SweepStatus",
     "Terrain",
+    "ViabilityMap",
     "ZeroDynamics",
     "admissible_interval",
     "basin_of_attraction",
@@ -164,6 +166,7 @@ __all__ = [
     "sweep",
     "terrain_from_dict",
     "to_drake",
+    "viability_map",
     "viable_speeds",
     "zero_dynamics",
 ]

@@ -1,22 +1,42 @@
-"""Batched hybrid simulation of the passive walker: N initial states in lockstep.
+"""Batched hybrid simulation: N walkers in lockstep, passive or under the VHC controller.
 
-The integrator is classic fourth-order Runge–Kutta with one common step ``dt`` for the
-whole batch, vectorised over trajectories, with per-trajectory event detection and root
-refinement. Why this and not an adaptive embedded pair: the passive swing is smooth and
-non-stiff, so a fixed step set once from the accuracy wanted costs no more than an
-adaptive one would, and it keeps every trajectory on the same structure (one array
-operation per stage for the whole batch, no per-trajectory step-size bookkeeping). An
-adaptive step common to the batch would be set by its worst member; per-trajectory
-steps would break the lockstep. The default ``dt = 1 ms`` puts post-impact states
-within ~1e-10 of :func:`gaitcore.simulate.simulate` at ``rtol = 1e-10`` (a test checks
-1e-7 over several steps).
+The integrator is classic fourth-order Runge–Kutta with one step ``dt`` for the whole
+batch, vectorised over trajectories (the columns of ``(4, N)`` arrays). Why this and not
+an adaptive embedded pair: the swing is smooth and non-stiff, so a fixed step set once
+from the accuracy wanted costs no more than an adaptive one would, and it keeps every
+trajectory on the same structure (one array operation per stage for the whole batch, no
+per-trajectory step-size bookkeeping). An adaptive step common to the batch would be set
+by its worst member; per-trajectory steps would break the lockstep.
 
-Events are those of ``simulate`` (the same :class:`~gaitcore.simulate.GuardRule`):
-the guard ``max(clearance, min_step_length − dx)``, the fall of the hip and the stance
-leg turning back, each a falling zero. A sign change within a step is refined by the
-Illinois variant of regula falsi on ``h ↦ g(RK4(x, h))``, ``h ∈ [0, dt]``, so the event
-state is as accurate as the integrator; the earliest event of a step wins. The impact is
-:func:`gaitcore.impact.impact_map`'s extended-coordinate law, solved for the whole batch.
+Each step ends with the field at its end point, which the next step needs anyway, so the
+cubic Hermite interpolant through both ends and their slopes comes free; it is accurate
+to the integrator's order. Events are located on it instead of by re-integrating.
+
+Events are those of :func:`gaitcore.simulate.simulate` (the same
+:class:`~gaitcore.simulate.GuardRule`): the guard ``max(clearance, min_step_length −
+dx)``, the fall of the hip and the stance leg turning back, each a falling zero. A sign
+change within a step is located on the interpolant — a foot strike by Newton's method
+with the guard's rate, the others by the Illinois variant of regula falsi — and the
+earliest event of a step wins. As in ``simulate``, a local minimum of the guard inside a
+step is examined too, so a foot that dips into the ground and out within one step still
+strikes (on the tests' scuffing starts, statuses differ from ``simulate``'s at 4 ms
+without that check; with it they agree up to 50 ms). The impact is
+:func:`gaitcore.impact.impact_map`'s extended-coordinate law, solved for the batch.
+
+The controller is :class:`~gaitcore.controller.ConstraintController`, its law evaluated
+here for all columns at once (per-step constraint sequences included). That law is only
+piecewise smooth: a Bézier curve is held flat outside ``[θ0, θf]`` and the torque
+saturates at ``±u_max``, and an RK4 step across such a kink loses its order (errors of
+1e-3 at dt = 1 ms). So every trajectory carries a *mode* — the curve's region and the
+saturation side — held fixed during a step; the switching functions ``q1 − θ0``,
+``q1 − θf``, ``u ∓ u_max`` are events like the others, and at a crossing the step stops
+and the next one starts in the new mode: each step integrates a smooth field.
+
+Default steps, from the error against ``simulate`` at ``rtol = 1e-10`` (∝ dt⁴; tests
+bound it over several steps): 4 ms passive, post-impact states within ~2e-8; 1 ms
+controlled, within ~1e-7 — the hzd gaits' curves bend sharply before θf and their PD
+error dynamics (``k_p = 2500``, ``k_d = 100``) have a double pole at −50 s⁻¹, so the
+same accuracy needs a four times finer step.
 
 Terrain: :class:`~gaitcore.terrain.Flat` or :class:`~gaitcore.terrain.Slope`, where the
 swing phase depends only on the state relative to the stance foot.
@@ -29,6 +49,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from gaitcore.bezier import BezierConstraint, LinearConstraint, _bernstein_to_power
+from gaitcore.controller import ConstraintController
 from gaitcore.impact import relabel
 from gaitcore.model import CompassGait
 from gaitcore.simulate import MAX_STEPS, MAX_TIME, GuardRule, Status
@@ -36,7 +58,13 @@ from gaitcore.terrain import Flat, Slope, Terrain
 
 #: Upper bound on ``N × steps`` recorded post-impact states (memory, ~1.6 GB at most).
 MAX_RECORDS = 50_000_000
-_REFINE_ITERATIONS = 60
+#: Default RK4 steps [s], passive and controlled (see the module docstring).
+DT_PASSIVE, DT_CONTROLLED = 4e-3, 1e-3
+#: Event roots: bracket width as a fraction of the step, and an iteration cap.
+_ROOT_TOL, _ROOT_ITERATIONS = 1e-12, 60
+#: Guard samples per step where a dip below the ground is possible.
+_DIP_SAMPLES = 8
+GUARD, FALL, BACKWARDS = range(3)
 
 
 @dataclass(frozen=True, eq=False)
@@ -79,8 +107,15 @@ class BatchSimulation:
         return self.t_impact - start
 
 
-class _Dynamics:
-    """The passive swing phase and its events, vectorised over rows of ``x (n, 4)``."""
+# -- the swing phase, vectorised over columns --------------------------------------------
+class _Swing:
+    """The passive swing phase (1.9) and its events, vectorised over columns of ``x (4, n)``.
+
+    ``p`` is a dict of per-column arrays, the mode of a controlled swing; passive, empty.
+    """
+
+    switches = 0  # switching functions after the three events (none: the field is smooth)
+    u_max = None
 
     def __init__(self, model: CompassGait, angle: float, rule: GuardRule):
         m, l, b = model.leg_mass, model.leg_length, model.leg_com_from_hip
@@ -93,74 +128,291 @@ class _Dynamics:
         self.g1 = g * (m * a + mh * l + m * l)
         self.g2 = m * g * b
         self.l, self.tan, self.rule = l, math.tan(angle), rule
+        self.rate_bound = l * math.hypot(1.0, self.tan)  # |guard rate| ≤ this · (|q̇1| + |q̇1 + q̇2|)
 
-    def __call__(self, x: np.ndarray) -> np.ndarray:
-        """``ẋ = [q̇, M⁻¹(−C q̇ − G)]`` (1.9) with ``u = 0``."""
-        q1, q2, dq1, dq2 = x[:, 0], x[:, 1], x[:, 2], x[:, 3]
-        c2, s2, c12 = np.cos(q2), np.sin(q2), np.cos(q1 + q2)
-        m11 = self.k11 + 2.0 * self.mlb * c2
+    def start(self, x: np.ndarray, k: np.ndarray) -> dict:
+        """The mode of columns starting step ``k`` at ``x``."""
+        return {}
+
+    def _terms(self, x: np.ndarray) -> tuple[np.ndarray, ...]:
+        """``(r1, r2, m11, m12, det)``: (1.9) as ``M q̈ = [r1, r2 + u]``, ``det = det M``."""
+        q1, q2, w1, w2 = x
+        c2 = np.cos(q2)
+        m11 = self.k11 + (2.0 * self.mlb) * c2
         m12 = self.k12 + self.mlb * c2
-        h = self.mlb * s2
-        r1 = h * (2.0 * dq2 * dq1 + dq2 * dq2) - self.g1 * np.cos(q1) - self.g2 * c12
-        r2 = -h * dq1 * dq1 - self.g2 * c12
-        det = m11 * self.k12 - m12 * m12
+        h = self.mlb * np.sin(q2)
+        g12 = self.g2 * np.cos(q1 + q2)
+        r1 = h * w2 * (2.0 * w1 + w2) - self.g1 * np.cos(q1) - g12
+        r2 = -h * w1 * w1 - g12
+        return r1, r2, m11, m12, m11 * self.k12 - m12 * m12
+
+    def _assemble(self, x, r1, r2, m11, m12, det) -> np.ndarray:
         out = np.empty_like(x)
-        out[:, 0], out[:, 1] = dq1, dq2
-        out[:, 2] = (self.k12 * r1 - m12 * r2) / det
-        out[:, 3] = (m11 * r2 - m12 * r1) / det
+        out[:2] = x[2:]
+        out[2] = (self.k12 * r1 - m12 * r2) / det
+        out[3] = (m11 * r2 - m12 * r1) / det
         return out
 
-    def rk4(self, x: np.ndarray, h: float | np.ndarray) -> np.ndarray:
-        h = np.asarray(h, dtype=float).reshape(-1, 1) if np.ndim(h) else h
-        k1 = self(x)
-        k2 = self(x + 0.5 * h * k1)
-        k3 = self(x + 0.5 * h * k2)
-        k4 = self(x + h * k3)
-        return x + (h / 6.0) * (k1 + 2.0 * (k2 + k3) + k4)
+    def field(self, x: np.ndarray, p: dict) -> tuple[np.ndarray, np.ndarray | None]:
+        """``ẋ = [q̇, M⁻¹(−C q̇ − G)]`` (1.9) with ``u = 0``, and the torque (None)."""
+        return self._assemble(x, *self._terms(x)), None
+
+    def rk4(self, x: np.ndarray, k1: np.ndarray, h: float | np.ndarray, p: dict
+            ) -> tuple[np.ndarray, np.ndarray, np.ndarray | None]:
+        """One step of length ``h`` (a number or one per column) from ``x`` with
+        ``k1 = f(x)``; returns ``x1``, ``f(x1)`` and the torque law at ``x1``."""
+        k2 = self.field(x + (0.5 * h) * k1, p)[0]
+        k3 = self.field(x + (0.5 * h) * k2, p)[0]
+        k4 = self.field(x + h * k3, p)[0]
+        x1 = x + (h / 6.0) * (k1 + 2.0 * (k2 + k3) + k4)
+        return (x1, *self.field(x1, p))
 
     def swing_foot(self, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Swing foot relative to the stance foot, world frame (seed frame mirrored)."""
-        q1, q12 = x[:, 0], x[:, 0] + x[:, 1]
-        return (-self.l * (np.cos(q1) + np.cos(q12)), self.l * (np.sin(q1) + np.sin(q12)))
+        q1, q12 = x[0], x[0] + x[1]
+        return -self.l * (np.cos(q1) + np.cos(q12)), self.l * (np.sin(q1) + np.sin(q12))
 
     def clearance(self, x: np.ndarray) -> np.ndarray:
         dx, dy = self.swing_foot(x)
         return dy + self.tan * dx  # h(x) = h0 − tan(γ)·x, and the stance foot is on it
 
-    def events(self, x: np.ndarray) -> np.ndarray:
-        """(n, 3): guard, fall, backwards — the functions of ``gaitcore.swing.SwingEvents``."""
-        dx, dy = self.swing_foot(x)
-        guard = np.maximum(dy + self.tan * dx, self.rule.min_step_length - dx)
-        hx, hy = -self.l * np.cos(x[:, 0]), self.l * np.sin(x[:, 0])
-        fall = np.minimum(hy + self.tan * hx, hy) - self.rule.min_hip_height
-        return np.column_stack([guard, fall, x[:, 2]])
+    def _geometry(self, x: np.ndarray) -> tuple[np.ndarray, ...]:
+        """``(cos q1, sin q1, cos q12, sin q12, clearance, behind)``: the guard is the
+        larger of the clearance and the distance behind the line ``min_step_length``."""
+        c1, s1 = np.cos(x[0]), np.sin(x[0])
+        c12, s12 = np.cos(x[0] + x[1]), np.sin(x[0] + x[1])
+        dx, dy = -self.l * (c1 + c12), self.l * (s1 + s12)
+        return c1, s1, c12, s12, dy + self.tan * dx, self.rule.min_step_length - dx
+
+    def _rate(self, x, c1, s1, c12, s12, clear, behind) -> np.ndarray:
+        """``d(guard)/dt`` of the branch the guard takes (``SwingEvents.guard_rate``)."""
+        w12 = x[2] + x[3]
+        vx = self.l * (s1 * x[2] + s12 * w12)
+        return np.where(clear >= behind, self.l * (c1 * x[2] + c12 * w12) + self.tan * vx, -vx)
+
+    def guard(self, x: np.ndarray) -> np.ndarray:
+        *_, clear, behind = self._geometry(x)
+        return np.maximum(clear, behind)
+
+    def guard_rate(self, x: np.ndarray) -> np.ndarray:
+        return self._rate(x, *self._geometry(x))
+
+    def guard_and_rate(self, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        geometry = self._geometry(x)
+        return np.maximum(geometry[4], geometry[5]), self._rate(x, *geometry)
+
+    def events(self, x: np.ndarray, u: np.ndarray | None, p: dict
+               ) -> tuple[np.ndarray, np.ndarray]:
+        """``(3 + switches, n)``: guard, fall, backwards (``gaitcore.swing.SwingEvents``),
+        then the switching functions of the modes (``u`` is the torque law at ``x``); and
+        the guard's rate, from the same sines and cosines."""
+        out = np.empty((3 + self.switches, x.shape[1]))
+        geometry = self._geometry(x)
+        c1, s1, clear, behind = geometry[0], geometry[1], geometry[4], geometry[5]
+        np.maximum(clear, behind, out=out[GUARD])
+        hy = self.l * s1
+        out[FALL] = np.minimum(hy - (self.tan * self.l) * c1, hy) - self.rule.min_hip_height
+        out[BACKWARDS] = x[2]
+        if self.switches:
+            self._switching(x, u, p, out[3:])
+        return out, self._rate(x, *geometry)
 
 
-def _refine(dyn: _Dynamics, x: np.ndarray, g0: np.ndarray, g1: np.ndarray, j: np.ndarray,
-            dt: float) -> np.ndarray:
-    """Step fractions ``h ∈ [0, dt]`` where event ``j[i]`` of row ``i`` crosses zero.
+class _ControlledSwing(_Swing):
+    """The swing under :class:`ConstraintController`'s law, vectorised, its kinks as modes.
 
-    Illinois regula falsi on ``g_j(RK4(x, h))``: bracketing (the guard is only
-    continuous, a ``max``), superlinear, and every evaluation is one batched RK4 step.
+    Per column, ``p`` holds the step's constraint in power form in ``t = (θ − θ0)/(θf −
+    θ0)`` (a LinearConstraint is the degree-1 case and is never held), its region ``r``
+    (0 before θ0, 1 on ``[θ0, θf]``, 2 past θf: the curve is held flat outside) and its
+    saturation side ``s`` (−1, 0, +1). Switching functions: the region's lower and upper
+    ends, then (with ``u_max``) the two torque bounds, each oriented to fall on leaving.
     """
-    rows = np.arange(x.shape[0])
-    a, b = np.zeros(rows.size), np.full(rows.size, dt)
-    fa, fb = g0.copy(), g1.copy()
-    for _ in range(_REFINE_ITERATIONS):
-        if np.all(np.abs(b - a) <= 1e-15 * dt + 1e-17):
+
+    def __init__(self, model: CompassGait, angle: float, rule: GuardRule,
+                 controller: ConstraintController):
+        super().__init__(model, angle, rule)
+        self.kp, self.kd, self.u_max = controller.kp, controller.kd, controller.u_max
+        self.switches = 2 if self.u_max is None else 4
+        self.cycle, self.count = controller.cycle, len(controller.constraints)
+        forms = [_power_form(c) for c in controller.constraints]
+        self.table = {name: np.array([f[i] for f in forms])
+                      for i, name in enumerate(("theta0", "thetaf", "low", "high", "clip"), 1)}
+        span = self.table["thetaf"] - self.table["theta0"]
+        # Power coefficients of φ, φ', φ'' in t, one column per constraint (zero-padded).
+        coef = np.zeros((max(f[0].size for f in forms), self.count))
+        for j, f in enumerate(forms):
+            coef[:f[0].size, j] = f[0]
+        dcoef = coef[1:] * np.arange(1, coef.shape[0])[:, None] / span
+        ddcoef = dcoef[1:] * np.arange(1, dcoef.shape[0])[:, None] / span
+        self.coefs = {"coef": coef, "dcoef": dcoef, "ddcoef": ddcoef}
+
+    def start(self, x: np.ndarray, k: np.ndarray) -> dict:
+        c = k % self.count if self.cycle else np.minimum(k, self.count - 1)
+        p = {name: v[c] for name, v in self.table.items()}
+        p.update({name: v[:, c] for name, v in self.coefs.items()})
+        p["span"] = p["thetaf"] - p["theta0"]
+        t = (x[0] - p["theta0"]) / p["span"]  # the regions of BezierConstraint.evaluate
+        p["r"] = np.where(p["clip"], 1 + (t > 1.0).astype(int) - (t < 0.0), 1)
+        _region(p)
+        p["s"] = np.zeros(x.shape[1])
+        if self.u_max is not None:
+            p["s"] = self._side(self.field(x, p)[1])
+        return p
+
+    def switch(self, x: np.ndarray, p: dict, which: np.ndarray) -> None:
+        """Columns at a zero of switching function ``which`` enter their next mode."""
+        p["r"] = p["r"] + (which == 1) - (which == 0)
+        _region(p)
+        if self.u_max is not None:  # a new region changes φ'', so the torque jumps
+            s = p["s"]
+            side = self._side(self.field(x, p)[1])
+            p["s"] = np.where(which == 2, 1.0 - s, np.where(which == 3, -1.0 - s, side))
+
+    def _side(self, u: np.ndarray) -> np.ndarray:
+        return np.sign(u) * (np.abs(u) > self.u_max)
+
+    def _curve(self, q1: np.ndarray, p: dict) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """``(φ, φ', φ'')`` from the powers of ``t`` (as ``BezierConstraint.evaluate``;
+        fewer array operations than Horner's rule on the three at once)."""
+        c = p["c0"]
+        powers = np.empty(c.shape)
+        powers[0] = 1.0
+        powers[1] = (q1 - p["theta0"]) / p["span"]
+        for k in range(2, c.shape[0]):
+            np.multiply(powers[k - 1], powers[1], out=powers[k])
+        return ((c * powers).sum(axis=0) + p["held"], (p["c1"] * powers[:-1]).sum(axis=0),
+                (p["c2"] * powers[:-2]).sum(axis=0))
+
+    def field(self, x: np.ndarray, p: dict) -> tuple[np.ndarray, np.ndarray]:
+        """``ẋ`` under the torque of ConstraintController (held mode), and its law ``u``.
+
+        ``ÿ = L a − φ'' q̇1² + (L b) u`` with ``L = [−φ', 1]``, ``a = M⁻¹[r1, r2]``,
+        ``b = M⁻¹[0, 1]``; ``u`` sets ``ÿ = −k_p y − k_d ẏ`` (controller.py), 0 where
+        ``L b = 0``. Both sides are multiplied by ``det M``.
+        """
+        r1, r2, m11, m12, det = self._terms(x)
+        phi, dphi, ddphi = self._curve(x[0], p)
+        y, dy = x[1] - phi, x[3] - dphi * x[2]
+        la = (m11 * r2 - m12 * r1) - dphi * (self.k12 * r1 - m12 * r2)
+        lb = m11 + dphi * m12
+        num = det * (ddphi * x[2] * x[2] - self.kp * y - self.kd * dy) - la
+        u = np.divide(num, lb, out=np.zeros_like(num), where=lb != 0.0)
+        torque = u if self.u_max is None else np.where(p["s"] == 0.0, u, p["s"] * self.u_max)
+        return self._assemble(x, r1, r2 + torque, m11, m12, det), u
+
+    def _switching(self, x, u, p, out) -> None:
+        out[0] = x[0] - p["lower"]
+        out[1] = p["upper"] - x[0]
+        if u is None:  # only the curve's ends are wanted
+            out[2:] = np.inf
+        elif self.u_max is not None:
+            s, um = p["s"], self.u_max
+            out[2] = np.where(s == 0.0, um - u, np.where(s > 0.0, u - um, np.inf))
+            out[3] = np.where(s == 0.0, u + um, np.where(s < 0.0, -um - u, np.inf))
+
+
+def _power_form(c: LinearConstraint | BezierConstraint) -> tuple:
+    """``(power coefficients in t, θ0, θf, held below, held above, held at all)``."""
+    if isinstance(c, BezierConstraint):
+        power = _bernstein_to_power(c.coefficients)
+        return power, c.theta0, c.thetaf, power[0], c.coefficients[-1], True
+    span = c.thetaf - c.theta0
+    return (np.array([c.slope * c.theta0 + c.offset, c.slope * span]), c.theta0, c.thetaf,
+            math.nan, math.nan, False)
+
+
+def _region(p: dict) -> None:
+    """The per-column quantities of region ``p["r"]``: the ends, and the coefficients of
+    the curve, which outside ``[θ0, θf]`` is held at its end value (``φ' = φ'' = 0``)."""
+    r, clip = p["r"], p["clip"]
+    inside = r == 1
+    p["held"] = np.where(inside, 0.0, np.where(r == 0, p["low"], p["high"]))
+    p["c0"], p["c1"], p["c2"] = p["coef"] * inside, p["dcoef"] * inside, p["ddcoef"] * inside
+    p["lower"] = np.where(clip & (r > 0), np.where(r == 1, p["theta0"], p["thetaf"]), -np.inf)
+    p["upper"] = np.where(clip & (r < 2), np.where(r == 1, p["thetaf"], p["theta0"]), np.inf)
+
+
+def _take(p: dict, cols: np.ndarray) -> dict:
+    return {name: v[..., cols] for name, v in p.items()}
+
+
+def _put(p: dict, cols: np.ndarray, sub: dict) -> None:
+    for name, v in sub.items():
+        p[name][..., cols] = v
+
+
+# -- events on the interpolant ----------------------------------------------------------
+class _Interpolant:
+    """The cubic Hermite interpolant of one RK4 step on some columns, in ``s ∈ [0, 1]``."""
+
+    def __init__(self, x0, x1, f0, f1, h, cols: np.ndarray):
+        self.h = h = h if np.ndim(h) == 0 else h[cols]
+        self.x0, self.dx = x0[:, cols], x1[:, cols] - x0[:, cols]
+        self.hf0, self.hf1 = h * f0[:, cols], h * f1[:, cols]
+
+    def __call__(self, s: np.ndarray) -> np.ndarray:
+        """States at ``s`` of shape ``(n,)`` → ``(4, n)``, or ``(m, n)`` → ``(4, m, n)``."""
+        x0, dx, hf0, hf1 = ((a[:, None] for a in (self.x0, self.dx, self.hf0, self.hf1))
+                            if s.ndim == 2 else (self.x0, self.dx, self.hf0, self.hf1))
+        s2 = s * s
+        s3 = s2 * s
+        return x0 + (3.0 * s2 - 2.0 * s3) * dx + (s3 - 2.0 * s2 + s) * hf0 + (s3 - s2) * hf1
+
+
+def _falling_root(fn, lo: np.ndarray, hi: np.ndarray, f_lo: np.ndarray, f_hi: np.ndarray,
+                  tol: float = _ROOT_TOL) -> np.ndarray:
+    """Per entry, a point of ``(lo, hi]`` at (or just past) the zero of ``fn``, given
+    ``fn(lo) = f_lo ≥ 0 ≥ f_hi = fn(hi)``.
+
+    Illinois regula falsi on a bracket with ``fn > 0`` at its lower and ``fn ≤ 0`` at its
+    upper end: bracketing (the guard is only continuous, a ``max``) and superlinear. It
+    returns the upper end, so a mode switched there is the mode after the crossing.
+    """
+    lo, hi = lo.astype(float), hi.astype(float)
+    flo, fhi = f_lo.astype(float), f_hi.astype(float)
+    side = np.zeros(hi.shape)
+    for _ in range(_ROOT_ITERATIONS):
+        active = (hi - lo > tol) & (fhi < 0.0)
+        if not active.any():
             break
-        denom = fb - fa
-        c = np.where(denom != 0.0, b - fb * (b - a) / np.where(denom != 0.0, denom, 1.0),
-                     0.5 * (a + b))
-        c = np.clip(c, np.minimum(a, b), np.maximum(a, b))
-        fc = dyn.events(dyn.rk4(x, c))[rows, j]
-        flip = fc * fb < 0.0
-        a = np.where(flip, b, a)
-        fa = np.where(flip, fb, 0.5 * fa)
-        b, fb = c, fc
-        hit = fc == 0.0
-        a, fa = np.where(hit, c, a), np.where(hit, fc, fa)
-    return b
+        denom = flo - fhi
+        c = np.where(denom > 0.0, hi + fhi * (hi - lo) / np.where(denom > 0.0, denom, 1.0), lo)
+        c = np.clip(c, lo, hi)
+        fc = fn(c)
+        up = active & (fc > 0.0)
+        down = active & ~up
+        fhi = np.where(up & (side > 0), 0.5 * fhi, fhi)  # the same end kept twice: Illinois
+        flo = np.where(down & (side < 0), 0.5 * flo, flo)
+        lo, flo = np.where(up, c, lo), np.where(up, fc, flo)
+        hi, fhi = np.where(down, c, hi), np.where(down, fc, fhi)
+        side = np.where(up, 1.0, np.where(down, -1.0, side))
+    return hi
+
+
+def _strike_root(swing: _Swing, path: _Interpolant, s_hi: np.ndarray, g_lo: np.ndarray,
+                 g_hi: np.ndarray) -> np.ndarray:
+    """The guard's falling zero in ``(0, s_hi]`` (``guard(0) = g_lo > 0 ≥ g_hi``).
+
+    Newton's method from the chord's zero, with the guard's rate for its slope: two
+    iterations where regula falsi takes six or more. A step that leaves the
+    bracket, or a rate of the wrong sign (at the ``max``'s kink), bisects instead.
+    """
+    lo, hi = np.zeros(s_hi.shape), s_hi.astype(float)
+    drop = g_lo - g_hi
+    s = np.where(drop > 0.0, s_hi * g_lo / np.where(drop > 0.0, drop, 1.0), 0.0)
+    for _ in range(_ROOT_ITERATIONS):
+        g, rate = swing.guard_and_rate(path(s))
+        above = g > 0.0
+        lo, hi = np.where(above, s, lo), np.where(above, hi, s)
+        slope = path.h * rate
+        nxt = s - g / np.where(slope < 0.0, slope, -1.0)
+        newton = (slope < 0.0) & (nxt >= lo) & (nxt <= hi)
+        step = np.abs(nxt - s)
+        s = np.where(newton, nxt, 0.5 * (lo + hi))
+        # Quadratic convergence: after a Newton step of 1e-6 the error is ~1e-12.
+        if np.all((step <= _ROOT_TOL) | (newton & (step <= 1e-6))):
+            break
+    return s
 
 
 def impact_batch(model: CompassGait, q: np.ndarray, dq: np.ndarray, normal: np.ndarray
@@ -170,17 +422,23 @@ def impact_batch(model: CompassGait, q: np.ndarray, dq: np.ndarray, normal: np.n
     Solves ``[[M_e, −Jᵀ], [J, 0]] [q̇_e⁺; F] = [M_e q̇_e⁻; 0]`` [WGC07 §3.4.2] for all rows
     at once, then relabels. Returns ``(q⁺, q̇⁺, valid)``; ``valid`` is impact_map's test:
     the impulse pushes the landing foot up and the trailing foot lifts off.
+
+    The two Jacobians needed are written out (those of ``CompassGait.jacobians``, world
+    frame): that call builds all five, which cost more than the solve in a batch loop.
     """
-    jac = model.jacobians(q)
-    coupling = (model.leg_mass * (jac["stance_com"] + jac["swing_com"])
-                + model.hip_mass * jac["hip"])
+    m, mh, l, b = model.leg_mass, model.hip_mass, model.leg_length, model.leg_com_from_hip
+    q12 = q[:, 0] + q[:, 1]
+    d1 = np.stack([np.sin(q[:, 0]), np.cos(q[:, 0])], axis=-1)  # ∂e/∂q of e = (−cos, sin)
+    d12 = np.stack([np.sin(q12), np.cos(q12)], axis=-1)
     n = q.shape[0]
     kkt = np.zeros((n, 6, 6))
     kkt[:, :2, :2] = model.mass_matrix(q)
-    kkt[:, :2, 2:4] = np.swapaxes(coupling, 1, 2)
-    kkt[:, 2:4, :2] = coupling
+    # Σ m_i ∂r_i/∂q (rows x, y): legs' COMs at a e1 and l e1 + b e12, the hip at l e1.
+    kkt[:, 2:4, 0] = (m * model.leg_com_from_foot + (m + mh) * l) * d1 + m * b * d12
+    kkt[:, 2:4, 1] = m * b * d12
     kkt[:, 2:4, 2:4] = model.total_mass * np.eye(2)
-    kkt[:, 4:, :2] = jac["swing_foot"]
+    kkt[:, :2, 2:4] = np.swapaxes(kkt[:, 2:4, :2], 1, 2)
+    kkt[:, 4:, 0], kkt[:, 4:, 1] = l * (d1 + d12), l * d12  # the swing foot's Jacobian
     kkt[:, 4:, 2:4] = np.eye(2)
     kkt[:, :4, 4:] = -np.swapaxes(kkt[:, 4:, :4], 1, 2)
     rhs = np.zeros((n, 6))
@@ -195,7 +453,25 @@ def impact_batch(model: CompassGait, q: np.ndarray, dq: np.ndarray, normal: np.n
     return q_new, dq_new, pushes & lifts
 
 
-def _check(model: CompassGait, q0, dq0, terrain, steps, dt, t_max) -> tuple:
+# -- the public entry point ---------------------------------------------------------------
+def _check_controller(model: CompassGait, controller: object) -> None:
+    if controller is None:
+        return
+    if not isinstance(controller, ConstraintController):
+        raise ValueError("simulate_batch takes controller=None (passive) or a gaitcore "
+                         f"ConstraintController, got {type(controller).__name__}; walk other "
+                         "controllers with simulate")
+    for name in ("__call__", "on_step", "constraint_for"):
+        if getattr(type(controller), name) is not getattr(ConstraintController, name):
+            raise ValueError(f"simulate_batch evaluates ConstraintController's own law, but "
+                             f"{type(controller).__name__} overrides {name}; walk it with "
+                             "simulate")
+    if controller.model != model:
+        raise ValueError("controller.model must be the simulated model (simulate_batch "
+                         "derives the control law from the same dynamics)")
+
+
+def _check(model: CompassGait, q0, dq0, terrain, controller, steps, dt, t_max) -> tuple:
     q0, dq0 = np.atleast_2d(np.asarray(q0, float)), np.atleast_2d(np.asarray(dq0, float))
     if q0.ndim != 2 or q0.shape[1] != 2 or q0.shape != dq0.shape:
         raise ValueError(f"q0 and dq0 must both have shape (N, 2), got {q0.shape} and "
@@ -209,106 +485,250 @@ def _check(model: CompassGait, q0, dq0, terrain, steps, dt, t_max) -> tuple:
     if not isinstance(terrain, (Flat, Slope)):
         raise ValueError("simulate_batch needs Flat or Slope terrain, got "
                          f"{type(terrain).__name__}")
+    _check_controller(model, controller)
     if isinstance(steps, bool) or not isinstance(steps, (int, np.integer)) or not (
             1 <= steps <= MAX_STEPS):
         raise ValueError(f"steps must be an integer in [1, {MAX_STEPS}], got {steps!r}")
     if q0.shape[0] * steps > MAX_RECORDS:
         raise ValueError(f"N × steps must be ≤ {MAX_RECORDS}, got {q0.shape[0]} × {steps}")
-    if not (isinstance(dt, float | int) and 1e-6 <= dt <= 0.05):
+    if isinstance(dt, bool) or not (isinstance(dt, float | int) and 1e-6 <= dt <= 0.05):
         raise ValueError(f"dt must be a number in [1e-6, 0.05] s, got {dt!r}")
-    if not (isinstance(t_max, float | int) and 0 < t_max <= MAX_TIME):
+    if isinstance(t_max, bool) or not (isinstance(t_max, float | int) and 0 < t_max <= MAX_TIME):
         raise ValueError(f"t_max must be a number in (0, {MAX_TIME:g}] s, got {t_max!r}")
     return q0, dq0
 
 
 def simulate_batch(model: CompassGait, q0: np.ndarray, dq0: np.ndarray, *,
-                   terrain: Terrain | None = None, steps: int = 10, dt: float = 1e-3,
-                   t_max: float | None = None, rule: GuardRule = GuardRule()
-                   ) -> BatchSimulation:
-    """Walk N passive walkers from ``(q0[i], dq0[i])`` (seed coordinates) for ``steps``.
+                   terrain: Terrain | None = None, steps: int = 10, dt: float | None = None,
+                   t_max: float | None = None, rule: GuardRule = GuardRule(),
+                   controller: ConstraintController | None = None) -> BatchSimulation:
+    """Walk N walkers from ``(q0[i], dq0[i])`` (seed coordinates) for ``steps``.
 
     Args:
         model: the walker.
         q0, dq0: initial states, shape (N, 2) each (or (2,) for one).
         terrain: :class:`Flat` or :class:`Slope` (default flat).
         steps: foot strikes per trajectory, 1 … 10 000.
-        dt: the RK4 step [s], in [1e-6, 0.05].
+        dt: the RK4 step [s], in [1e-6, 0.05]; default :data:`DT_PASSIVE` or
+            :data:`DT_CONTROLLED`.
         t_max: simulated-time limit per trajectory [s]; default ``simulate``'s.
         rule: the guard and fall thresholds, as in ``simulate``.
+        controller: ``None`` (passive) or a :class:`ConstraintController`, as given to
+            ``simulate``: every trajectory starts at its first constraint. It is read,
+            not changed. Other controllers raise ``ValueError`` (use ``simulate``).
     """
     terrain = Flat() if terrain is None else terrain
     t_max = min(MAX_TIME, 10.0 * steps) if t_max is None else t_max
-    q0, dq0 = _check(model, q0, dq0, terrain, steps, dt, t_max)
+    if dt is None:
+        dt = DT_PASSIVE if controller is None else DT_CONTROLLED
+    q0, dq0 = _check(model, q0, dq0, terrain, controller, steps, dt, t_max)
     angle = terrain.angle if isinstance(terrain, Slope) else 0.0
-    dyn = _Dynamics(model, angle, rule)
+    swing = (_Swing(model, angle, rule) if controller is None
+             else _ControlledSwing(model, angle, rule, controller))
     normal = np.array([math.tan(angle), 1.0]) / math.hypot(math.tan(angle), 1.0)
     out = _Outputs(q0.shape[0], steps)
-    idx = np.arange(q0.shape[0])
-    x, t = np.hstack([q0, dq0]), np.zeros(q0.shape[0])
-    k = np.zeros(q0.shape[0], dtype=int)
-    g = dyn.events(x)
-    while idx.size:
-        x_new, t_new = dyn.rk4(x, dt), t + dt
-        g_new = dyn.events(x_new)
-        crossed = (g >= 0.0) & (g_new <= 0.0)  # solve_ivp's test for a falling zero
-        hit = crossed.any(axis=1)
-        stop = ~hit & (t_new > t_max)
-        if stop.any():
-            out.finish(idx[stop], Status.TIME_LIMIT, x_new[stop], t_new[stop])
-        if hit.any():
-            r = np.flatnonzero(hit)
-            h, which = _first_event(dyn, x[r], g[r], g_new[r], crossed[r], dt)
-            x_ev, t_new[r] = dyn.rk4(x[r], h), t[r] + h
-            x_new[r], stop[r] = _end_of_step(model, dyn, normal, out, idx[r], x_ev, t_new[r],
-                                             which, k[r], steps)
-            k[r] += 1
-            g_new[r] = dyn.events(x_new[r])
-        keep = ~stop
-        idx, x, t, k, g = idx[keep], x_new[keep], t_new[keep], k[keep], g_new[keep]
+    walk = _Walk(swing, model, normal, out, np.vstack([q0.T, dq0.T]), steps, float(dt),
+                 float(t_max))
+    while walk.idx.size:
+        walk.step()
     return out.result(dt)
 
 
-def _first_event(dyn: _Dynamics, x: np.ndarray, g0: np.ndarray, g1: np.ndarray,
-                 crossed: np.ndarray, dt: float) -> tuple[np.ndarray, np.ndarray]:
-    """Per row: the step fraction of the earliest crossed event, and which event it is."""
-    rr, jj = np.nonzero(crossed)
-    h = np.full(crossed.shape, np.inf)
-    h[rr, jj] = _refine(dyn, x[rr], g0[rr, jj], g1[rr, jj], jj, dt)
-    which = np.argmin(h, axis=1)
-    return h[np.arange(h.shape[0]), which], which
+# -- the lockstep loop ------------------------------------------------------------------
+class _Walk:
+    """The trajectories still running, as columns, and one lockstep RK4 step of them all."""
 
+    def __init__(self, swing: _Swing, model: CompassGait, normal: np.ndarray, out: _Outputs,
+                 x: np.ndarray, steps: int, dt: float, t_max: float):
+        self.swing, self.model, self.normal, self.out = swing, model, normal, out
+        self.steps, self.dt, self.t_max = steps, dt, t_max
+        n = x.shape[1]
+        self.idx, self.k, self.t = np.arange(n), np.zeros(n, dtype=int), np.zeros(n)
+        self.x, self.p = x, swing.start(x, self.k)
+        self.f, u = swing.field(x, self.p)
+        self.g, self.rate = swing.events(x, u, self.p)
 
-def _end_of_step(model: CompassGait, dyn: _Dynamics, normal: np.ndarray, out: _Outputs,
-                 ids: np.ndarray, x: np.ndarray, t: np.ndarray, which: np.ndarray,
-                 k: np.ndarray, steps: int) -> tuple[np.ndarray, np.ndarray]:
-    """Apply the events of one step (``simulate``'s order of checks).
+    def step(self) -> None:
+        """Advance every column by ``dt`` (or to ``t_max``), stopping at its first event."""
+        sw, x0, f0, g0, r0, t0 = self.swing, self.x, self.f, self.g, self.rate, self.t
+        last = t0 + self.dt >= self.t_max
+        h = np.where(last, self.t_max - t0, self.dt) if last.any() else self.dt
+        self.x, self.f, u1 = sw.rk4(x0, f0, h, self.p)
+        (self.g, self.rate), self.t = sw.events(self.x, u1, self.p), t0 + h
+        cols, s, which = self._first_events(x0, f0, g0, r0, h)
+        done, hit = np.zeros(x0.shape[1], dtype=bool), np.zeros(x0.shape[1], dtype=bool)
+        hit[cols] = True
+        if cols.size:
+            x_ev = _Interpolant(x0, self.x, f0, self.f, h, cols)(s)
+            self.t[cols] = t0[cols] + s * (h if np.ndim(h) == 0 else h[cols])
+            term = which < 3
+            done[cols[term]] = self._end_of_step(cols[term], x_ev[:, term], which[term])
+            if not term.all():
+                sub, part = cols[~term], _take(self.p, cols[~term])
+                sw.switch(x_ev[:, ~term], part, which[~term] - 3)
+                self._restart(sub, x_ev[:, ~term], part)
+        timed = last & ~hit
+        if timed.any():
+            self.out.finish(self.idx[timed], Status.TIME_LIMIT, self.x[:, timed].T,
+                            np.full(int(timed.sum()), self.t_max))
+            done |= timed
+        if done.any():
+            self._keep(~done)
 
-    Returns the state to continue from and which rows stop here.
-    """
-    stop = which != 0
-    for code, status in ((1, Status.FELL), (2, Status.WALKED_BACKWARDS)):
-        sel = which == code
-        if sel.any():
-            out.finish(ids[sel], status, x[sel], t[sel])
-    # The guard fired with the foot below the surface: it passed min_step_length there.
-    tripped = (which == 0) & (np.abs(dyn.clearance(x)) > 1e-7 * dyn.l)
-    if tripped.any():
-        out.finish(ids[tripped], Status.TRIPPED, x[tripped], t[tripped])
-    stop |= tripped
-    land = np.flatnonzero(~stop)
-    x_next = x.copy()
-    if land.size:
-        q_post, dq_post, valid = impact_batch(model, x[land, :2], x[land, 2:], normal)
-        dx, dy = dyn.swing_foot(x[land])
-        out.record(ids[land], k[land], q_post, dq_post, t[land], np.hypot(dx, dy))
-        x_next[land] = np.hstack([q_post, dq_post])
-        bad, last = land[~valid], land[valid & (k[land] + 1 >= steps)]
-        if bad.size:
-            out.finish(ids[bad], Status.INVALID_IMPACT, x[bad], t[bad])
-        if last.size:
-            out.finish(ids[last], Status.STEPS_DONE, x_next[last], t[last])
-        stop[bad] = stop[last] = True
-    return x_next, stop
+    def _first_events(self, x0, f0, g0, r0, h) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Columns with an event in this step, the step fraction of their earliest, which."""
+        crossed = (g0 >= 0.0) & (self.g <= 0.0)  # solve_ivp's test for a falling zero
+        jj, cc = np.nonzero(crossed)
+        s_hi, f_lo, f_hi = np.ones(cc.size), g0[jj, cc], self.g[jj, cc]
+        dip, s_dip, g_dip = self._dips(x0, f0, g0, r0, h)
+        if dip.size:
+            jj, cc = np.concatenate([jj, np.full(dip.size, GUARD)]), np.concatenate([cc, dip])
+            s_hi = np.concatenate([s_hi, s_dip])
+            f_lo, f_hi = np.concatenate([f_lo, g0[GUARD, dip]]), np.concatenate([f_hi, g_dip])
+        if not cc.size:
+            return cc, s_hi, jj
+        s = np.empty(cc.size)
+        strike = jj == GUARD
+        if strike.any():
+            path = _Interpolant(x0, self.x, f0, self.f, h, cc[strike])
+            s[strike] = _strike_root(self.swing, path, s_hi[strike], f_lo[strike],
+                                     f_hi[strike])
+        if not strike.all():
+            s[~strike] = self._other_roots(x0, f0, h, cc[~strike], jj[~strike],
+                                           f_lo[~strike], f_hi[~strike])
+        # Earliest per column; within the root tolerance a foot strike beats a mode switch.
+        order = np.lexsort((s + (jj >= 3) * (2.0 * _ROOT_TOL), cc))
+        cc, s, jj = cc[order], s[order], jj[order]
+        first = np.concatenate([[True], cc[1:] != cc[:-1]])
+        return cc[first], s[first], jj[first]
+
+    def _other_roots(self, x0, f0, h, cc: np.ndarray, jj: np.ndarray, f_lo: np.ndarray,
+                     f_hi: np.ndarray) -> np.ndarray:
+        """Step fractions of the zeros of the other events (fall, backwards, the modes'
+        switches) on the interpolant, by regula falsi."""
+        path, part, pair = _Interpolant(x0, self.x, f0, self.f, h, cc), _take(self.p, cc), \
+            np.arange(cc.size)
+        torque = self.swing.u_max is not None and bool((jj >= 5).any())
+
+        def fn(s: np.ndarray) -> np.ndarray:
+            x = path(s)
+            u = self.swing.field(x, part)[1] if torque else None
+            return self.swing.events(x, u, part)[0][jj, pair]
+
+        return _falling_root(fn, np.zeros(cc.size), np.ones(cc.size), f_lo, f_hi)
+
+    def _dips(self, x0, f0, g0, r0, h) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Columns whose guard goes below zero and back within the step (simulate's dip
+        event): a step fraction where the guard is negative, and the guard there.
+
+        Only columns whose guard turns (rate ``r0 < 0`` at the start, > 0 at the end) and
+        is small enough to reach zero need a look: over a step it falls at most ``h·V``,
+        V a bound on its rate (twice the end point's, a margin for the change of speed
+        within one step). The guard is sampled at ``_DIP_SAMPLES`` points of the
+        interpolant; between two samples it can fall at most ``V·Δs·h/2`` below them, and
+        only where the lowest sample is that close to zero is the minimum itself found.
+        """
+        sw, g1, r1 = self.swing, self.g[GUARD], self.rate
+        turn = (r0 < 0.0) & (r1 > 0.0) & (g0[GUARD] > 0.0) & (g1 > 0.0)
+        cols = np.flatnonzero(turn)
+        if cols.size:
+            w = self.x[:, cols]
+            speed = (2.0 * sw.rate_bound) * (np.abs(w[2]) + np.abs(w[2] + w[3]))
+            hc = h if np.ndim(h) == 0 else h[cols]
+            near = g0[GUARD, cols] + g1[cols] < speed * hc
+            cols, speed, hc = cols[near], speed[near], hc if np.ndim(hc) == 0 else hc[near]
+        if not cols.size:
+            return cols, np.empty(0), np.empty(0)
+        n, k = cols.size, _DIP_SAMPLES
+        grid = np.arange(1, k + 1) / (k + 1)
+        path = _Interpolant(x0, self.x, f0, self.f, h, cols)
+        g = sw.guard(path(np.repeat(grid[:, None], n, axis=1)))
+        low = np.argmin(g, axis=0)
+        s, g = grid[low], g[low, np.arange(n)]
+        deep = np.flatnonzero((g >= 0.0) & (g < speed * hc / (2.0 * (k + 1))))
+        if deep.size:  # the bottom may lie between two samples: find the rate's zero
+            path = _Interpolant(x0, self.x, f0, self.f, h, cols[deep])
+            fall = speed[deep] * (hc if np.ndim(hc) == 0 else hc[deep])
+            s[deep], g[deep] = self._bottom(path, low[deep], grid, r0[cols[deep]],
+                                            r1[cols[deep]], fall)
+        below = g < 0.0
+        return cols[below], s[below], g[below]
+
+    def _bottom(self, path: _Interpolant, low: np.ndarray, grid: np.ndarray, r0: np.ndarray,
+                r1: np.ndarray, fall: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """The guard's minimum near sample ``low``, where its rate changes sign between
+        the neighbouring samples (or the step's ends), by bisection: ``(s, guard)`` at the
+        lowest point seen, once that is below zero or the guard provably stays above it
+        between the neighbours (it falls at most ``fall`` per unit of ``s``), at most
+        2⁻²⁰ of the interval.
+
+        Bisection, not regula falsi: at a kink of the ``max`` the rate jumps, and regula
+        falsi crawls towards a jump.
+        """
+        edges = np.concatenate([[0.0], grid, [1.0]])
+        lo, hi = edges[low], edges[low + 2]
+        rate = self.swing.guard_rate(path(np.stack([lo, hi])))
+        ok = (np.where(low == 0, r0, rate[0]) < 0.0) & (
+            np.where(low == grid.size - 1, r1, rate[1]) > 0.0)
+        lo, hi = np.where(ok, lo, 0.0), np.where(ok, hi, 1.0)  # else search the whole step
+        best_s, best_g = grid[low], self.swing.guard(path(grid[low]))
+        for _ in range(20):
+            mid = 0.5 * (lo + hi)
+            g, rate = self.swing.guard_and_rate(path(mid))
+            lower = g < best_g
+            best_s, best_g = np.where(lower, mid, best_s), np.where(lower, g, best_g)
+            lo, hi = np.where(rate > 0.0, lo, mid), np.where(rate > 0.0, mid, hi)
+            if np.all((best_g < 0.0) | (ok & (best_g > 0.5 * fall * (hi - lo)))):
+                break
+        return best_s, best_g
+
+    def _end_of_step(self, cols: np.ndarray, x: np.ndarray, which: np.ndarray) -> np.ndarray:
+        """Apply the terminal events of ``cols`` (``simulate``'s order of checks); the
+        columns that land and walk on restart after the impact. Returns which stop."""
+        out, sw, ids, t = self.out, self.swing, self.idx[cols], self.t[cols]
+        stop = which != GUARD
+        for code, status in ((FALL, Status.FELL), (BACKWARDS, Status.WALKED_BACKWARDS)):
+            sel = which == code
+            if sel.any():
+                out.finish(ids[sel], status, x[:, sel].T, t[sel])
+        # The guard fired with the foot below the surface: it passed min_step_length there.
+        tripped = (which == GUARD) & (np.abs(sw.clearance(x)) > 1e-7 * sw.l)
+        if tripped.any():
+            out.finish(ids[tripped], Status.TRIPPED, x[:, tripped].T, t[tripped])
+        stop |= tripped
+        land = np.flatnonzero(~stop)
+        if not land.size:
+            return stop
+        xl, k = x[:, land], self.k[cols[land]]
+        q_post, dq_post, valid = impact_batch(self.model, xl[:2].T, xl[2:].T, self.normal)
+        dx, dy = sw.swing_foot(xl)
+        out.record(ids[land], k, q_post, dq_post, t[land], np.hypot(dx, dy))
+        x_post = np.vstack([q_post.T, dq_post.T])
+        bad, last = ~valid, valid & (k + 1 >= self.steps)
+        if bad.any():
+            out.finish(ids[land[bad]], Status.INVALID_IMPACT, xl[:, bad].T, t[land[bad]])
+        if last.any():
+            out.finish(ids[land[last]], Status.STEPS_DONE, x_post[:, last].T, t[land[last]])
+        stop[land[bad | last]] = True
+        go = ~(bad | last)
+        if go.any():
+            walkers = cols[land[go]]
+            self.k[walkers] += 1
+            self._restart(walkers, x_post[:, go], sw.start(x_post[:, go], self.k[walkers]))
+        return stop
+
+    def _restart(self, cols: np.ndarray, x: np.ndarray, p: dict) -> None:
+        """Columns ``cols`` continue from ``x`` in mode ``p``."""
+        f, u = self.swing.field(x, p)
+        self.x[:, cols], self.f[:, cols] = x, f
+        self.g[:, cols], self.rate[cols] = self.swing.events(x, u, p)
+        _put(self.p, cols, p)
+
+    def _keep(self, keep: np.ndarray) -> None:
+        self.idx, self.k, self.t = self.idx[keep], self.k[keep], self.t[keep]
+        self.x, self.f, self.g = self.x[:, keep], self.f[:, keep], self.g[:, keep]
+        self.rate = self.rate[keep]
+        self.p = _take(self.p, keep)
 
 
 class _Outputs:
@@ -342,4 +762,4 @@ class _Outputs:
                                t_final=self.t_final, dt=float(dt))
 
 
-__all__ = ["BatchSimulation", "impact_batch", "simulate_batch"]
+__all__ = ["DT_CONTROLLED", "DT_PASSIVE", "BatchSimulation", "impact_batch", "simulate_batch"]

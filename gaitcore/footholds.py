@@ -49,9 +49,14 @@ class Footholds:
 
     def valid(self, ks: np.ndarray, x: float, h: float, x_new: np.ndarray,
               h_new: np.ndarray) -> np.ndarray:
-        """Which primitives ``ks`` from stance ``(x, h)`` land validly at ``(x_new, h_new)``."""
-        return (self._footholds(x_new, h_new) & self._clearance(ks, x, h, h_new)
-                & self._touchdown(ks, x, x_new))
+        """Which primitives ``ks`` from stance ``(x, h)`` land validly at ``(x_new, h_new)``.
+
+        The cheap checks run first; the swing-path check only on what passes them."""
+        ok = self._footholds(x_new, h_new) & self._touchdown(ks, x, x_new)
+        idx = np.flatnonzero(ok)
+        if idx.size:
+            ok[idx] = self._clearance(ks[idx], x, h, h_new[idx])
+        return ok
 
     def _footholds(self, x: np.ndarray, h: np.ndarray) -> np.ndarray:
         r, t = self.rules, self.terrain

@@ -16,9 +16,10 @@ Planners, selected by name (:data:`PLANNERS`), all return a :class:`Plan`:
   needed, plus how far the walker's energy is from the library's nominal gait at that
   height.
 - ``"best_first_viability"`` — the improved heuristic (seed §4.3): prunes every node whose
-  speed lies outside the library's viable speeds for its configuration (a backward
-  recursion over the library), prefers speeds in the middle of them, and charges for the
-  energy the terrain ahead will demand.
+  speed lies outside its viable set on this terrain (:mod:`gaitcore.viability`, the
+  backward recursion over every sequence the terrain allows), prefers speeds in the
+  middle of the library's viable speeds, and charges for the energy the terrain ahead
+  will demand. An empty viable set at the start proves that no plan exists.
 
 Cost (``cost=``): ``"steps"`` (1 a step), ``"time"`` (the step time ``T(Z⁺)``) or
 ``"effort"`` (``∫u² dt`` along the step). Best-first search merges nodes that land on
@@ -39,6 +40,7 @@ from gaitcore.feasibility import StepMap, sequence_interval
 from gaitcore.footholds import FootholdRules, Footholds
 from gaitcore.primitives import PrimitiveLibrary
 from gaitcore.terrain import Terrain
+from gaitcore.viability import ViabilityMap, viability_map
 
 PLANNERS = ("greedy", "best_first", "best_first_energy", "best_first_viability")
 COSTS = ("steps", "time", "effort")
@@ -124,6 +126,7 @@ class _Search:
         self.weight = m.total_mass * m.gravity
         self.l_max = float(self.lengths.max())
         self.step_cost = 1.0 if cost == "steps" else self._typical_cost()
+        self.proof: str | None = None  # why no plan can exist, when that is proved
         self._nominal()
 
     # -- expansion ---------------------------------------------------------------------
@@ -326,6 +329,27 @@ def _stop(search: _Search, tree: _Tree, i: int, expanded: int, max_nodes: int,
     return None
 
 
+def _terrain_viability(search: _Search, start: Start) -> ViabilityMap:
+    """The viable sets for this terrain and goal, reused across the replans of one walk
+    (same library, terrain object, rules and target, start on the same lattice).
+
+    The target is the goal's x, or with a step goal the least x that many steps reach:
+    every plan that meets the goal passes that x, so pruning by the map is safe."""
+    g, lib = search.goal, search.lib
+    target = math.inf if g.x is None else g.x
+    if g.steps is not None:
+        target = min(target, start.x + g.steps * float(search.lengths.min()))
+    cached = lib._cache.get("terrain_viability")
+    if cached is not None:
+        terrain, rules, vmap = cached
+        if (terrain is search.terrain and rules == search.rules and vmap.target == target
+                and vmap.index(start.x) is not None):
+            return vmap
+    vmap = viability_map(lib, search.terrain, start.x, target, search.rules)
+    lib._cache["terrain_viability"] = (search.terrain, search.rules, vmap)
+    return vmap
+
+
 def _greedy(search: _Search, tree: _Tree, planner: str, max_nodes: int, deadline: float,
             z_resolution: float, weight: float) -> tuple[int | None, int, PlanStatus]:
     """[MU13]'s depth-first search: most progress first, back-track from dead ends."""
@@ -357,8 +381,19 @@ def _best_first(search: _Search, tree: _Tree, planner: str, max_nodes: int, dead
     """Best-first on ``f = g + h`` with ``h`` chosen by ``planner``."""
     lib = search.lib
     viable = lib._cache.setdefault("viable", None)
-    if planner == "best_first_viability" and viable is None:
-        viable = lib._cache["viable"] = viable_speeds(lib)
+    vmap = None
+    if planner == "best_first_viability":
+        if viable is None:
+            viable = lib._cache["viable"] = viable_speeds(lib)
+        vmap = _terrain_viability(search, Start(tree.x[0], tree.config[0], tree.z[0]))
+        if not vmap.contains(tree.x[0], tree.config[0], tree.z[0]):
+            v = vmap.intervals(tree.x[0], tree.config[0])
+            where = ("no entry speed" if v.size == 0 else "only entry speeds in " + ", ".join(
+                f"[{lo:.4g}, {hi:.4g}]" for lo, hi in v))
+            search.proof = (f"no plan exists in this library: on this terrain {where} "
+                            f"lead from the start to the goal, not z = {tree.z[0]:.4g} "
+                            f"(terrain-aware backward recursion)")
+            return None, 0, PlanStatus.NO_PLAN
     heap = [(0.0, 0, 0)]
     best_g = {_key(tree.x[0], tree.config[0], tree.z[0], z_resolution): 0.0}
     expanded, counter = 0, 0
@@ -384,7 +419,10 @@ def _best_first(search: _Search, tree: _Tree, planner: str, max_nodes: int, dead
             h = search.remaining(xs, depth) + search.step_cost * np.abs(
                 search.energy(ks, zm, tree.h[i]) - e_nom) / search.k_scale
         else:
-            h, keep = _viability(search, viable, ks, xs, hs, zs, zm, depth)
+            # The terrain's viable sets replace the library's hull as the pruning rule:
+            # they are exact up to the goal, where the hull would still ask for a future.
+            h, _ = _viability(search, viable, ks, xs, hs, zs, zm, depth)
+            keep = vmap.contains(xs, ends, zs)
         for j in np.flatnonzero(keep):
             key = _key(xs[j], ends[j], zs[j], z_resolution)
             if best_g.get(key, math.inf) <= g[j]:
@@ -440,7 +478,8 @@ def _result(search: _Search, tree: _Tree, found: int | None, expanded: int,
         PlanStatus.NODE_LIMIT: f"gave up after expanding {expanded} nodes (max_nodes)",
         PlanStatus.TIME_LIMIT: f"gave up after {wall:.3f} s (time_limit)",
     }
-    return Plan(status=why, message=messages[why], planner=planner, cost_kind=search.cost_kind,
+    message = search.proof if search.proof is not None else messages[why]
+    return Plan(status=why, message=message, planner=planner, cost_kind=search.cost_kind,
                 primitives=ks, footholds=feet, z_plus=entry, z_minus=zm, energy=energy,
                 step_times=times, cost=float(tree.g[path[-1]]) if path else 0.0,
                 nodes_expanded=expanded, wall_time=wall, entry_interval=interval)

@@ -56,12 +56,21 @@ class LibrarySpec:
         step_lengths: horizontal foot displacements of the configurations [m], each in
             (0, 2 l), strictly increasing.
         height_changes: vertical foot displacements [m], strictly increasing.
-        slope_end: ``φ'(θf)`` of every primitive (> −2 brings the foot down at impact).
+        slope_end: ``φ'(θf)`` of every primitive when ``touchdown_descent`` is None.
+        touchdown_descent: the least ratio of the swing foot's downward to forward speed
+            as it lands [–]. Where ``slope_end`` would bring the foot in flatter than that
+            (or rising, as it does into a higher foothold, striking the riser instead),
+            that configuration's ``φ'(θf)`` is raised to the slope that meets it. None
+            uses ``slope_end`` everywhere.
         shapes: one primitive per shape for every pair of configurations: each is the
             pair of offsets added to the two inner Bézier coefficients of the
             straight-line curve [rad]. Negative values swing the leg forward early, which
             lifts the foot and lets the hip torque put back the energy an impact takes;
-            shapes that put back more or less give the planner a choice of speed.
+            shapes that put back more or less give the planner a choice of speed. The
+            default mixes a gentle shape with strong ones: on flat ground the heavy-hip
+            walker's 0.3 m step settles at ``Z* ≈ 0.33`` with the first and ``≈ 0.87``
+            with the second; the last two would settle above their own normal-force
+            limits, so they accelerate the walker and the planner alternates shapes.
         u_max: hip torque limit [N·m] or None. mu: friction coefficient or None.
         min_normal_force: least stance-foot normal force [N] or None.
         grid: zero-dynamics grid points per primitive.
@@ -75,14 +84,15 @@ class LibrarySpec:
     step_lengths: tuple[float, ...] = (0.20, 0.25, 0.30, 0.35, 0.40, 0.45)
     height_changes: tuple[float, ...] = (-0.05, -0.025, 0.0, 0.025, 0.05)
     slope_end: float = -1.5
-    shapes: tuple[tuple[float, float], ...] = ((0.0, 0.0), (-0.3, -0.3), (-0.6, -0.45),
-                                               (-0.9, -0.15))
+    shapes: tuple[tuple[float, float], ...] = ((-0.6, -0.45), (-1.2, -1.2), (-2.0, -2.0),
+                                               (-2.5, -3.0))
     u_max: float | None = None
     mu: float | None = None
     min_normal_force: float | None = 0.0
     grid: int = 401
     min_step_length: float = 0.05
     pairs: tuple[tuple[float, float], ...] | None = None
+    touchdown_descent: float | None = 0.05
 
     @classmethod
     def for_slope(cls, angle: float, step_lengths: tuple[float, ...] = (0.3, 0.35, 0.4, 0.45,
@@ -123,6 +133,10 @@ class LibrarySpec:
         for name in ("slope_end",):
             if not math.isfinite(getattr(self, name)):
                 raise ValueError(f"{name} must be finite")
+        d = self.touchdown_descent
+        if d is not None and not (isinstance(d, (int, float)) and math.isfinite(d)
+                                  and 0.0 <= d <= 2.0):
+            raise ValueError(f"touchdown_descent must lie in [0, 2] or be None, got {d!r}")
 
     @property
     def configurations(self) -> np.ndarray:
@@ -251,6 +265,7 @@ class PrimitiveLibrary:
             arrays = {name: data[name] for name in cls._ARRAYS}
         spec = meta["spec"]
         spec["shapes"] = tuple(map(tuple, spec["shapes"]))
+        spec.setdefault("touchdown_descent", None)  # files from before the option existed
         if spec.get("pairs") is not None:
             spec["pairs"] = tuple(map(tuple, spec["pairs"]))
         return cls(model=CompassGait(**meta["model"]), spec=LibrarySpec(**spec), **arrays)
@@ -262,11 +277,27 @@ def _simpson(f: np.ndarray, x: np.ndarray) -> float:
 
 
 # -- building ----------------------------------------------------------------------------
+def end_slope(model: CompassGait, spec: LibrarySpec, q_minus: np.ndarray) -> float:
+    """``φ'(θf)`` of every primitive landing in ``q_minus``: ``spec.slope_end``, raised
+    (with ``spec.touchdown_descent`` set) to the slope at which the swing foot comes down
+    onto its foothold at that ratio of downward to forward speed, where ``slope_end``
+    brings it in flatter. (Through the relevant range, a more negative ``φ'(θf)`` swings
+    the foot forward faster and so brings it in flatter.)"""
+    if spec.touchdown_descent is None:
+        return spec.slope_end
+    J = model.jacobians(q_minus)["swing_foot"]     # world frame, per unit q̇
+    r = -spec.touchdown_descent
+    den = J[1, 1] - r * J[0, 1]
+    if abs(den) < 1e-9:
+        raise ValueError("the swing foot cannot come down at that touchdown_descent here")
+    return max(spec.slope_end, float(-(J[1, 0] - r * J[0, 0]) / den))
+
+
 def _post_impact_tangent(model: CompassGait, spec: LibrarySpec, q_minus: np.ndarray
                          ) -> np.ndarray:
-    """``q̇⁺`` per unit ``θ̇⁻`` after landing in ``q_minus`` at the library's end slope,
+    """``q̇⁺`` per unit ``θ̇⁻`` after landing in ``q_minus`` at its end slope,
     ``Δ(q⁻) [1, φ'(θf)]`` (MATH.md §6): the same for every primitive ending there."""
-    return impact_matrix(model, q_minus) @ np.array([1.0, spec.slope_end])
+    return impact_matrix(model, q_minus) @ np.array([1.0, end_slope(model, spec, q_minus)])
 
 
 def _design(model: CompassGait, spec: LibrarySpec, a: int, b: int, shape: int,
@@ -282,7 +313,7 @@ def _design(model: CompassGait, spec: LibrarySpec, a: int, b: int, shape: int,
     if post[0] <= 0.0:
         raise ValueError("the impact into this configuration reverses the walker")
     draft = BezierConstraint.from_configurations(q_start, q_end, post[1] / post[0],
-                                                 spec.slope_end)
+                                                 end_slope(model, spec, q_end))
     coeffs = draft.coefficients.copy()
     coeffs[2] += spec.shapes[shape][0]
     coeffs[3] += spec.shapes[shape][1]
@@ -321,14 +352,28 @@ def _touchdown_from(path: np.ndarray, spec: LibrarySpec) -> float:
     """On the full grid: the farthest point ahead of ``min_step_length`` (before landing)
     where the swing foot is not above its landing height. A landing surface that reaches
     back past it would be struck early, so the planner requires the landing block to
-    begin beyond it; ``inf`` when the foot comes up to its landing point from below."""
+    begin beyond it; ``inf`` when the foot comes up to its landing point from below.
+
+    The foot's height where it first passes ``min_step_length`` is interpolated, not
+    sampled: the simulator's guard starts there, and a foot below the landing height at
+    that instant (a dip the grid can straddle) strikes a surface at the landing height at
+    once. Then the result is just beyond ``min_step_length``, so the landing block must
+    begin ahead of it."""
+    ms = spec.min_step_length
     x, y = path[:-1, 0], path[:-1, 1]
-    low = (x >= spec.min_step_length) & (y <= path[-1, 1] + 1e-9)
-    if not low.any():
-        return float(spec.min_step_length)
-    if low[-1]:
+    land = path[-1, 1] + 1e-9
+    low = (x >= ms) & (y <= land)
+    ahead = np.flatnonzero(path[:, 0] >= ms)
+    low_at_start = False
+    if ahead.size and ahead[0] > 0:
+        i = ahead[0]
+        (x0, y0), (x1, y1) = path[i - 1], path[i]
+        low_at_start = y0 + (ms - x0) / (x1 - x0) * (y1 - y0) <= land
+    if not (low.any() or low_at_start):
+        return float(ms)
+    if low.any() and low[-1]:
         return math.inf
-    return float(x[low].max())
+    return max(float(x[low].max()) if low.any() else ms, ms + 1e-6)
 
 
 def build_library(model: CompassGait, spec: LibrarySpec | None = None, *,

@@ -112,11 +112,14 @@ def expand_grid(grid: Mapping[str, Sequence[float]] | Sequence[Mapping[str, Any]
     return names, None, cases, (len(cases),)
 
 
-def _run_chunk(fn: Callable[..., Any], cases: list[tuple[int, dict]]
+def _run_chunk(fn: Callable[..., Any], cases: list[tuple[int, int, dict]]
                ) -> list[tuple[int, bool, Any]]:
-    """Worker side: ``(index, ok, value or error message)`` for each case of a task."""
+    """Worker side: ``(index, ok, value or error message)`` for each case
+    ``(index, attempt, params)`` of a task. The attempt number is not used here: it makes
+    a resubmitted case a new task for executors that name tasks by their arguments
+    (Dask's, by default), which would otherwise hand back the first failure."""
     out = []
-    for index, params in cases:
+    for index, _attempt, params in cases:
         try:
             out.append((index, True, fn(**params)))
         except Exception as exc:  # a failed case is data: it is retried, then recorded
@@ -198,7 +201,7 @@ class _Run:
         for start in range(0, len(indices), self.chunksize):
             part = indices[start:start + self.chunksize]
             self.attempts[part] += 1
-            chunk = [(i, self.cases[i]) for i in part]
+            chunk = [(i, int(self.attempts[i]), self.cases[i]) for i in part]
             pending[executor.submit(_run_chunk, self.fn, chunk)] = part
 
     def execute(self, executor: cf.Executor) -> None:

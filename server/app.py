@@ -18,6 +18,7 @@ from gaitcore import __version__
 from server.docs import install_docs
 from server.errors import BodyLimit, install_error_handlers
 from server.routes import (
+    analysis,
     constraints,
     dynamics,
     jobs,
@@ -54,6 +55,12 @@ footsteps over a terrain with one of the planners of `GET /api/plan/planners`, a
 job). A stored walk or execution plays in the live 3D view (`POST /api/viz/show`, viewer
 at the `url` of `GET /api/viz`) or downloads as a recording
 (`GET /api/viz/export/{id}.viser|.html`).
+
+Analysis at scale, each a job: `POST /api/analysis/bifurcation` (the passive gait's
+period-doubling diagram over a range of slopes), `POST /api/analysis/basin` (the basin of
+attraction of a limit cycle on a grid of post-impact rates) and
+`POST /api/analysis/shape-sweep` (admissible-interval widths over a grid of Bézier shapes);
+grids are capped, results download as JSON or CSV.
 """
 
 
@@ -90,7 +97,7 @@ def create_app(settings: Settings | None = None, *,
     app.add_middleware(BodyLimit, max_body_bytes=settings.max_body_bytes)
     install_error_handlers(app)
     for module in (meta, dynamics, constraints, zero_dynamics, simulate, limit_cycle, terrain,
-                   libraries, plan, jobs, results):
+                   libraries, plan, analysis, jobs, results):
         app.include_router(module.router, prefix="/api")
     app.include_router(viz_router(viz, lambda: app.state.services.store), prefix="/api")
     install_docs(app)

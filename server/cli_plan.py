@@ -82,7 +82,8 @@ def _spec_source(args: argparse.Namespace) -> tuple[dict[str, Any], Any, str]:
 def cmd_library_build(args: argparse.Namespace) -> int:
     spec_raw, model_raw, path = _spec_source(args)
     flags = {"step_lengths": args.step_lengths, "height_changes": args.height_changes,
-             "slope_end": args.slope_end, "u_max": args.u_max, "mu": args.mu,
+             "slope_end": args.slope_end, "touchdown_descent": args.touchdown_descent,
+             "u_max": args.u_max, "mu": args.mu,
              "min_normal_force": args.min_normal_force, "grid": args.grid,
              "shapes": [list(s) for s in args.shape] if args.shape else None}
     spec_raw.update({k: v for k, v in flags.items() if v is not None})
@@ -243,7 +244,8 @@ def add_commands(sub: argparse._SubParsersAction, epilog: str) -> None:
                            epilog=epilog, formatter_class=fmt)
     g = p.add_argument_group("spec (flags override the file's fields)")
     g.add_argument("--spec", metavar="FILE", help="JSON object of LibrarySpec fields "
-                   "(step_lengths, height_changes, slope_end, shapes, u_max, mu, "
+                   "(step_lengths, height_changes, slope_end, touchdown_descent, shapes, "
+                   "u_max, mu, "
                    "min_normal_force, grid, min_step_length, pairs) and optionally model")
     g.add_argument("--scenario", metavar="FILE", help="or a scenario: its model and "
                                                       "library.spec")
@@ -258,7 +260,11 @@ def add_commands(sub: argparse._SubParsersAction, epilog: str) -> None:
                    help="offsets of the two inner Bézier coefficients [rad], one primitive "
                         "per shape (repeat for several)")
     g.add_argument("--slope-end", type=float, metavar="SLOPE",
-                   help="φ'(θf) of every primitive [–] (default −1.5)")
+                   help="φ'(θf) of every primitive [–] when the spec's touchdown_descent is "
+                        "null (default −1.5)")
+    g.add_argument("--touchdown-descent", type=float, metavar="RATIO",
+                   help="vertical over horizontal speed of the swing foot landing, in [0, 2]; "
+                        "sets each landing configuration's φ'(θf) (default 0.2)")
     g.add_argument("--u-max", type=float, metavar="NM", help="hip torque limit [N·m]")
     g.add_argument("--mu", type=float, help="friction coefficient [–]")
     g.add_argument("--min-normal-force", type=float, metavar="N",

@@ -6,7 +6,8 @@ start recipe) and a ``progress`` callback, and returns an :class:`server.convert
 comes from the simulator's own per-step hook: the controller is wrapped in
 :class:`_Reporting`, whose ``on_step`` the simulator calls at the start of every step
 (and, through the return map, at every return-map evaluation of a limit-cycle search).
-The planning tasks (libraries, plans, executions) are in :mod:`server.tasks_planning`.
+The planning tasks (libraries, plans, executions) are in :mod:`server.tasks_planning`, the
+analyses (bifurcation diagrams, basins, shape sweeps) in :mod:`server.tasks_analysis`.
 """
 
 from __future__ import annotations
@@ -20,6 +21,7 @@ import numpy as np
 from gaitcore import CompassGait, Constraint, Flat, Terrain, find_limit_cycle, hzd_gait, simulate
 from server.convert import Output, limit_cycle_output, simulation_output, terrain_output
 from server.convert_constraints import analyse_zero_dynamics, evaluate_constraint
+from server.tasks_analysis import TASKS as ANALYSIS_TASKS
 from server.tasks_planning import TASKS as PLANNING_TASKS
 
 Progress = Callable[[dict[str, Any]], None]
@@ -129,5 +131,5 @@ def warm_up(progress: Progress | None = None) -> str:
 TASKS: dict[str, Callable[..., Any]] = {
     "simulate": run_simulation, "limit_cycle": run_limit_cycle, "terrain": run_terrain,
     "evaluate_constraint": run_constraint_evaluation, "zero_dynamics": run_zero_dynamics,
-    "warm_up": warm_up, **PLANNING_TASKS,
+    "warm_up": warm_up, **PLANNING_TASKS, **ANALYSIS_TASKS,
 }

@@ -2,6 +2,7 @@
 // (api.js). Static files only; every number shown comes from the HTTP API.
 
 import * as api from "./js/api.js";
+import { Analysis } from "./js/analysis.js";
 import { $, download, setStatus } from "./js/dom.js";
 import { Designer } from "./js/designer.js";
 import { LimitCycle } from "./js/limitcycle.js";
@@ -11,7 +12,7 @@ import { Simulate } from "./js/simulate.js";
 import { Store, decodeHash, defaultScenario, parseScenario } from "./js/state.js";
 import { VizView } from "./js/viz.js";
 
-const TABS = ["design", "simulate", "cycle", "plan"];
+const TABS = ["design", "simulate", "cycle", "plan", "analysis"];
 /** Views that show the 3D walk. */
 const WITH_VIZ = new Set(["simulate", "plan"]);
 
@@ -71,6 +72,7 @@ async function applyScenario(store, panels, scenario) {
   panels.simulate.load();
   panels.cycle.load();
   panels.plan.load();
+  panels.analysis.load();
   selectTab(store, scenario.tab);
 }
 
@@ -96,13 +98,15 @@ async function main() {
   const simulate = new Simulate($("#view-simulate"), store, model, designer, viz);
   const cycle = new LimitCycle($("#view-cycle"), store, model, designer, simulate);
   const plan = new Planner($("#view-plan"), store, model, viz);
-  const panels = { model, designer, simulate, cycle, plan };
+  const analysis = new Analysis($("#view-analysis"), store, model);
+  const panels = { model, designer, simulate, cycle, plan, analysis };
   window.gaitExplorer.panels = panels;
   await model.init();
   await Promise.all([viz.init(), designer.init()]);
   simulate.init();
   cycle.init();
   plan.init();
+  analysis.init();
   wireScenario(store, panels);
   store.writeUrl();
   document.body.dataset.ready = "true";

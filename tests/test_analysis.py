@@ -5,7 +5,16 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from gaitcore import CompassGait, LibrarySpec, Slope, build_library, from_drake, simulate
+from gaitcore import (
+    CompassGait,
+    Flat,
+    LibrarySpec,
+    Slope,
+    build_library,
+    from_drake,
+    hzd_gait,
+    simulate,
+)
 from gaitcore.analysis import (
     basin_of_attraction,
     bifurcation_diagram,
@@ -87,6 +96,58 @@ def test_basin_of_attraction_on_the_0_0525_slope():
     np.testing.assert_array_equal(pooled.converged, basin.converged)
     np.testing.assert_array_equal(pooled.status, basin.status)
     np.testing.assert_allclose(pooled.distance, basin.distance, rtol=0, atol=0)
+
+
+def test_basin_of_the_controlled_gait_matches_single_runs():
+    """The HZD 'flat' gait under its controller: the basin (batched, RK4 at 1 ms) agrees
+    with simulate (DOP853, rtol 1e-10) cell by cell on a sample — statuses, and the
+    distance to the fixed point after 6 steps to 1e-6 (the integrators differ by ~1e-7
+    per step). Too slow a start walks backwards; the fixed point itself converges; the
+    pool gives the same grid (the controller reaches the workers as its parameters)."""
+    gait = hzd_gait("flat")
+    ctl = gait.controller()
+    cycle = find_limit_cycle(gait.model, *gait.initial_state(), terrain=Flat(), controller=ctl)
+    dq1 = cycle.dq[0] + np.linspace(-0.3, 0.3, 5)
+    dq2 = cycle.dq[1] + np.linspace(-1.5, 1.5, 5)
+    basin = basin_of_attraction(gait.model, cycle, 0.0, dq1, dq2, steps=6, tol=1e-3,
+                                rows_per_task=3, workers=1, controller=ctl)
+    assert basin.converged[2, 2] and basin.status[0, 0] == "walked_backwards"
+    z_star = np.array([cycle.q[0], *cycle.dq])
+    for i, j in [(2, 2), (0, 0), (1, 1), (4, 4), (3, 0), (2, 4)]:
+        sim = simulate(gait.model, cycle.q, np.array([dq1[i], dq2[j]]), terrain=Flat(),
+                       controller=ctl, steps=6, sample_dt=None)
+        assert sim.status.value == basin.status[i, j], (i, j)
+        assert basin.steps_taken[i, j] == len(sim.steps)
+        if sim.ok:
+            ref = np.linalg.norm(np.array([sim.q_final[0], *sim.dq_final]) - z_star)
+            assert basin.distance[i, j] == pytest.approx(ref, abs=1e-6)
+    pooled = basin_of_attraction(gait.model, cycle, 0.0, dq1, dq2, steps=6, tol=1e-3,
+                                 rows_per_task=3, workers=2, controller=ctl)
+    np.testing.assert_array_equal(pooled.status, basin.status)
+    np.testing.assert_allclose(pooled.distance, basin.distance, rtol=0, atol=0)
+
+
+def test_basin_rows_are_dealt_to_blocks_in_turn_without_changing_the_grid():
+    """Blocks take every n-th row, so each carries its share of the slow walkers; the
+    grid comes back in row order whatever the block size (a batch walks each state on
+    its own, so the results agree to rounding)."""
+    cycle = find_limit_cycle(MODEL, *FIXED, terrain=Slope(0.0525))
+    dq1 = cycle.dq[0] + np.linspace(-0.6, 0.6, 7)
+    dq2 = cycle.dq[1] + np.linspace(-2.0, 2.0, 3)
+    grids = [basin_of_attraction(MODEL, cycle, 0.0525, dq1, dq2, steps=3, rows_per_task=r,
+                                 workers=1) for r in (1, 3, 7)]
+    for other in grids[1:]:
+        np.testing.assert_array_equal(other.status, grids[0].status)
+        np.testing.assert_array_equal(other.steps_taken, grids[0].steps_taken)
+        np.testing.assert_allclose(other.distance, grids[0].distance, rtol=0, atol=1e-12)
+    assert len(set(grids[0].status.ravel())) >= 2
+
+
+def test_basin_rejects_other_controllers():
+    cycle = find_limit_cycle(MODEL, *FIXED, terrain=Slope(0.0525))
+    with pytest.raises(ValueError, match="ConstraintController"):
+        basin_of_attraction(MODEL, cycle, 0.0525, cycle.dq[:1], cycle.dq[1:], steps=1,
+                            workers=1, controller=lambda t, q, dq: 0.0)
 
 
 def test_shape_sweep_widths_equal_one_library_with_every_shape():

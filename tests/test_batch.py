@@ -2,11 +2,25 @@
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 import pytest
 
-from gaitcore import CompassGait, Flat, Slope, from_drake, impact_map, simulate
-from gaitcore.batch import _Dynamics, impact_batch, simulate_batch
+from gaitcore import (
+    CompassGait,
+    ConstraintController,
+    Flat,
+    LinearConstraint,
+    Slope,
+    from_drake,
+    hzd_gait,
+    impact_map,
+    simulate,
+    step_constraint,
+)
+from gaitcore.batch import DT_PASSIVE, _ControlledSwing, _Swing, impact_batch, simulate_batch
+from gaitcore.impact_factor import make_impact_invariant
 from gaitcore.simulate import GuardRule
 
 MODEL = CompassGait.goswami()
@@ -21,14 +35,60 @@ def _section_states(rng, n, angle, spread):
     return np.column_stack([z[:, 0], 2 * angle - 2 * z[:, 0]]), z[:, 1:]
 
 
+def _random_states(rng, n):
+    return np.column_stack([rng.uniform(0.5, 2.5, n), rng.uniform(-5, -1.5, n),
+                            rng.normal(0, 2, n), rng.normal(0, 2, n)])
+
+
+def _assert_same_walks(run, sims, atol):
+    """Statuses, step counts and every post-impact state and impact time of each run."""
+    for i, sim in enumerate(sims):
+        assert run.status[i] == sim.status.value, (i, run.status[i], sim.message)
+        assert run.steps_taken[i] == len(sim.steps), i
+        for k, rec in enumerate(sim.steps):
+            np.testing.assert_allclose(run.q_post[i, k], rec.q_post, rtol=0, atol=atol)
+            np.testing.assert_allclose(run.dq_post[i, k], rec.dq_post, rtol=0, atol=atol)
+            assert abs(run.t_impact[i, k] - rec.t_impact) < atol
+            assert abs(run.step_length[i, k] - rec.step_length) < atol
+        assert np.isnan(run.q_post[i, len(sim.steps):]).all()
+        if sim.ok:
+            np.testing.assert_allclose(run.dq_final[i], sim.dq_final, atol=atol)
+
+
 def test_vectorised_dynamics_equal_the_model():
-    rng = np.random.default_rng(0)
-    x = np.column_stack([rng.uniform(0.5, 2.5, 50), rng.uniform(-5, -1.5, 50),
-                         rng.normal(0, 2, 50), rng.normal(0, 2, 50)])
-    f = _Dynamics(MODEL, 0.0, GuardRule())(x)
-    np.testing.assert_allclose(f[:, 2:], MODEL.accelerations(x[:, :2], x[:, 2:]),
+    x = _random_states(np.random.default_rng(0), 50)
+    f, u = _Swing(MODEL, 0.0, GuardRule()).field(x.T, {})
+    assert u is None
+    np.testing.assert_allclose(f[2:].T, MODEL.accelerations(x[:, :2], x[:, 2:]),
                                rtol=1e-12, atol=1e-12)
-    np.testing.assert_array_equal(f[:, :2], x[:, 2:])
+    np.testing.assert_array_equal(f[:2], x[:, 2:].T)
+
+
+@pytest.mark.parametrize("u_max", [None, 15.0])
+def test_vectorised_control_law_equals_the_controller(u_max):
+    """The batch's torque is ConstraintController's, state by state, on both sides of the
+    curve's ends (held flat outside [θ0, θf]), for a Bézier and a linear constraint and a
+    saturated law; q̈ equals the model's (1.9) under that torque. 1e-9 relative: the two
+    evaluate the same formulas in a different order."""
+    rng = np.random.default_rng(4)
+    bezier = hzd_gait("flat").constraint
+    for constraint in (bezier, LinearConstraint()):
+        ctl = ConstraintController(MODEL, constraint, kp=2500.0, kd=100.0, u_max=u_max)
+        swing = _ControlledSwing(MODEL, 0.0, GuardRule(), ctl)
+        q1 = rng.uniform(constraint.theta0 - 0.1, constraint.thetaf + 0.1, 40)
+        x = np.column_stack([q1, -2 * q1 + rng.normal(0, 0.05, 40), rng.normal(0.6, 0.3, 40),
+                             rng.normal(0, 1, 40)])
+        p = swing.start(x.T, np.zeros(40, dtype=int))
+        f, law = swing.field(x.T, p)
+        u = np.array([ctl(0.0, xi[:2], xi[2:]) for xi in x])
+        held = (q1 < constraint.theta0) | (q1 > constraint.thetaf)
+        assert held.any() and (~held).any()
+        if u_max is not None:
+            assert (np.abs(law) > u_max).any()  # saturation is exercised
+            law = np.clip(law, -u_max, u_max)
+        np.testing.assert_allclose(law, u, rtol=1e-9, atol=1e-9)
+        np.testing.assert_allclose(f[2:].T, MODEL.accelerations(x[:, :2], x[:, 2:], u),
+                                   rtol=1e-9, atol=1e-9)
 
 
 def test_batched_impact_equals_impact_map():
@@ -46,44 +106,35 @@ def test_batched_impact_equals_impact_map():
 
 
 def test_random_states_walk_as_in_the_single_run_simulator():
-    """Post-impact states after every step within 1e-7 (simulate at rtol 1e-10, the batch
-    at dt = 1 ms: both ~1e-9 accurate), statuses and step counts identical."""
-    rng = np.random.default_rng(7)
-    q, dq = _section_states(rng, 24, 0.0525, (0.01, 0.2, 0.6))
-    steps = 4
-    run = simulate_batch(MODEL, q, dq, terrain=SLOPE, steps=steps)
-    statuses = set()
-    for i in range(len(q)):
-        sim = simulate(MODEL, q[i], dq[i], terrain=SLOPE, steps=steps, sample_dt=None)
-        assert run.status[i] == sim.status.value, i
-        assert run.steps_taken[i] == len(sim.steps)
-        statuses.add(sim.status.value)
-        for k, rec in enumerate(sim.steps):
-            np.testing.assert_allclose(run.q_post[i, k], rec.q_post, rtol=0, atol=1e-7)
-            np.testing.assert_allclose(run.dq_post[i, k], rec.dq_post, rtol=0, atol=1e-7)
-            assert abs(run.t_impact[i, k] - rec.t_impact) < 1e-7
-            assert abs(run.step_length[i, k] - rec.step_length) < 1e-7
-        assert np.isnan(run.q_post[i, len(sim.steps):]).all()
-        if sim.ok:
-            np.testing.assert_allclose(run.dq_final[i], sim.dq_final, atol=1e-7)
-    assert statuses == {"steps_done", "tripped"}  # the sample exercises both outcomes
+    """Post-impact states after every step within 1e-7 at the default dt = 4 ms: the RK4
+    error (∝ dt⁴) and the events located on the step's Hermite interpolant put the batch
+    ~2e-8 from simulate at rtol 1e-10; statuses and step counts identical."""
+    assert DT_PASSIVE == 4e-3
+    q, dq = _section_states(np.random.default_rng(7), 24, 0.0525, (0.01, 0.2, 0.6))
+    run = simulate_batch(MODEL, q, dq, terrain=SLOPE, steps=4)
+    sims = [simulate(MODEL, q[i], dq[i], terrain=SLOPE, steps=4, sample_dt=None)
+            for i in range(len(q))]
+    _assert_same_walks(run, sims, atol=1e-7)
+    assert {s.status.value for s in sims} == {"steps_done", "tripped"}  # both outcomes
 
 
-def test_scuffing_starts_agree_with_the_single_run_simulator():
+@pytest.mark.parametrize("dt", [None, 0.03])
+def test_scuffing_starts_agree_with_the_single_run_simulator(dt):
     """Far from the cycle (and on flat ground) the swing foot can dip a fraction of a
-    millimetre below the surface for ~20 ms, inside one of simulate's DOP853 steps;
-    simulate stops at every local minimum of its guard, the batch takes 1 ms steps, so
-    both see the same foot strikes: statuses, step counts and impact times (1e-6 s)."""
-    rng = np.random.default_rng(7)
-    q, dq = _section_states(rng, 24, 0.0, (0.02, 0.3, 1.0))
-    run = simulate_batch(MODEL, q, dq, terrain=Flat(), steps=4)
+    millimetre below the surface and out again within one integrator step; simulate stops
+    at every local minimum of its guard, the batch examines each one on its interpolant,
+    so both see the same foot strikes: statuses, step counts and impact times (1e-6 s at
+    the default step). At dt = 30 ms, three of these starts strike only inside a step."""
+    q, dq = _section_states(np.random.default_rng(7), 24, 0.0, (0.02, 0.3, 1.0))
+    run = simulate_batch(MODEL, q, dq, terrain=Flat(), steps=4, dt=dt)
     tripped = 0
     for i in range(len(q)):
         sim = simulate(MODEL, q[i], dq[i], terrain=Flat(), steps=4, sample_dt=None)
         assert run.status[i] == sim.status.value, i
         assert run.steps_taken[i] == len(sim.steps), i
         np.testing.assert_allclose(run.t_impact[i, :len(sim.steps)],
-                                   [r.t_impact for r in sim.steps], atol=1e-6)
+                                   [r.t_impact for r in sim.steps],
+                                   atol=1e-6 if dt is None else 1e-4)
         tripped += sim.status.value == "tripped"
     assert tripped >= 1  # the sample contains scuffing starts (else the test is moot)
 
@@ -99,6 +150,95 @@ def test_the_published_gait_is_reproduced():
 def test_time_limit_is_a_status():
     run = simulate_batch(MODEL, FIXED[0], FIXED[1], terrain=SLOPE, steps=3, t_max=1.0)
     assert run.status.tolist() == ["time_limit"] and run.steps_taken[0] == 1
+    assert run.t_final[0] == 1.0  # the last step is cut to end at t_max, as in simulate
+
+
+# -- under the VHC controller --------------------------------------------------------------
+def _near_gait(gait, rng, n):
+    """Post-impact states (both feet down) around the gait's fixed point, some too slow."""
+    q0, dq0 = gait.initial_state()
+    angle = gait.terrain.angle if isinstance(gait.terrain, Slope) else 0.0
+    q1 = q0[0] + rng.uniform(-0.02, 0.02, n)
+    dq = np.column_stack([dq0[0] * rng.uniform(0.5, 1.6, n), dq0[1] + rng.uniform(-0.6, 0.6, n)])
+    return np.column_stack([q1, 2 * angle - 2 * q1]), dq
+
+
+@pytest.mark.parametrize("name, u_max", [("flat", None), ("slope", 8.0)])
+def test_controlled_walks_agree_with_the_single_run_simulator(name, u_max):
+    """24 starts near the HZD gait, off the constraint, 5 steps under its controller
+    (k_p = 2500, k_d = 100; on the slope saturated at 8 N·m): statuses — falls included —
+    and step counts identical, post-impact states and impact times within 5e-7. RK4 at
+    the default 1 ms against DOP853 at rtol 1e-10 differ by ~1e-7: the error ∝ dt⁴ is set
+    by the curve's sharp bend before θf and the PD's double pole at −50 s⁻¹. Without the
+    modes (held curve, saturation) the same comparison is off by 1e-3."""
+    gait = hzd_gait(name)
+    ctl = gait.controller(u_max=u_max)
+    q, dq = _near_gait(gait, np.random.default_rng(3), 24)
+    run = simulate_batch(gait.model, q, dq, terrain=gait.terrain, steps=5, controller=ctl)
+    assert ctl.index == 0  # the batch reads the controller, it does not step it
+    sims = [simulate(gait.model, q[i], dq[i], terrain=gait.terrain, controller=ctl, steps=5,
+                     sample_dt=None) for i in range(len(q))]
+    _assert_same_walks(run, sims, atol=5e-7)
+    outcomes = {s.status.value for s in sims}
+    assert "steps_done" in outcomes and len(outcomes) >= 2, outcomes
+
+
+def test_controlled_gait_repeats_its_closed_form_fixed_point():
+    """From the restricted fixed point ``Z* = δ²Ψ/(1 − δ²Γ)`` (a quadrature, no ODE) the
+    batch walks the gait: θ̇⁺ = √Z* and the step period of the closed form each step, to
+    1e-6 relative (the quadrature on 1001 points limits it; the batch is ~1e-8)."""
+    for name in ("flat", "slope"):
+        gait = hzd_gait(name)
+        fp = gait.fixed_point()
+        q0, dq0 = gait.initial_state()
+        run = simulate_batch(gait.model, q0, dq0, terrain=gait.terrain, steps=3,
+                             controller=gait.controller())
+        assert run.walking.all()
+        np.testing.assert_allclose(run.dq_post[0, :, 0], fp.theta_dot_plus, rtol=1e-6)
+        np.testing.assert_allclose(run.step_time[0], fp.period, rtol=1e-6)
+
+
+def _designed(length, previous, before):
+    """A flat-ground step shaped like the 'flat' gait, made invariant after ``before``."""
+    curve = step_constraint(MODEL, length, previous_step_length=previous, slope_start=0.0,
+                            slope_end=2.03, shape_points=[0.0, 0.0])
+    line = np.linspace(curve.coefficients[0], curve.coefficients[-1], 6)
+    curve = curve.with_coefficient(2, line[2] - 0.128).with_coefficient(3, line[3] - 0.4625)
+    return make_impact_invariant(MODEL, before if before is not None else curve, curve)
+
+
+@pytest.mark.parametrize("cycle", [False, True])
+def test_per_step_constraint_sequences_agree_with_the_single_run_simulator(cycle):
+    """A sequence of three different steps, held at the last or cycled, from 6 starts:
+    each trajectory switches at its own impacts, as simulate's on_step does (5e-7, as
+    above)."""
+    curves, before, previous = [], None, 0.225
+    for length in (0.225, 0.24, 0.21):
+        before = _designed(length, previous, before)
+        curves.append(before)
+        previous = length
+    ctl = ConstraintController(MODEL, curves, kp=2500.0, kd=100.0, cycle=cycle)
+    q0, dq0 = curves[0].state(curves[0].theta0, math.sqrt(0.4))
+    rng = np.random.default_rng(5)
+    q = np.repeat(q0[None], 6, axis=0)
+    dq = dq0 * rng.uniform(0.9, 1.2, (6, 1)) + np.column_stack([np.zeros(6),
+                                                                rng.normal(0, 0.1, 6)])
+    run = simulate_batch(MODEL, q, dq, terrain=Flat(), steps=5, controller=ctl)
+    sims = []
+    for i in range(6):
+        ctl.reset()
+        sims.append(simulate(MODEL, q[i], dq[i], terrain=Flat(), controller=ctl, steps=5,
+                             sample_dt=None))
+    _assert_same_walks(run, sims, atol=5e-7)
+    assert sum(s.ok for s in sims) >= 3
+
+
+class _Doubled(ConstraintController):
+    def __call__(self, t, q, dq):
+        return 2.0 * super().__call__(t, q, dq)
+
+
+_FLAT = hzd_gait("flat").constraint
 
 
 @pytest.mark.parametrize("kwargs, match", [
@@ -107,6 +247,10 @@ def test_time_limit_is_a_status():
     ({"terrain": object()}, "Flat or Slope"),
     ({"steps": 0}, "steps"),
     ({"dt": 1.0}, "dt"),
+    ({"dt": True}, "dt"),
+    ({"controller": lambda t, q, dq: 0.0}, "ConstraintController"),
+    ({"controller": _Doubled(MODEL, _FLAT)}, "overrides __call__"),
+    ({"controller": ConstraintController(CompassGait.seed(), _FLAT)}, "controller.model"),
 ])
 def test_bad_input_raises_value_error(kwargs, match):
     args = {"q0": FIXED[0][None], "dq0": FIXED[1][None]} | kwargs

@@ -267,7 +267,7 @@ def test_plan_equals_gaitcore_plan(library_file):
     assert body["primitives"] == ref.primitives.tolist()
     assert body["footholds"] == ref.footholds.tolist()
     assert body["z_minus"] == ref.z_minus.tolist()
-    assert body["footholds"][-1][0] >= 3.0
+    assert body["footholds"][-1][0] >= 3.0 - 1e-9  # the goal test's tolerance
 
 
 def test_plan_builds_its_library_from_the_scenario_and_executes_it(tmp_path):
@@ -278,7 +278,8 @@ def test_plan_builds_its_library_from_the_scenario_and_executes_it(tmp_path):
     table = np.loadtxt(tmp_path / "plan.csv", delimiter=",", skiprows=1, ndmin=2)
     header = (tmp_path / "plan.csv").read_text().splitlines()[0].split(",")
     assert header[:4] == ["step", "primitive", "shape", "foothold_x"]
-    assert table.shape[0] >= 1 and table[-1, header.index("foothold_x")] >= 3.0
+    # 1e-9: the goal test's tolerance (footholds are sums of step lengths)
+    assert table.shape[0] >= 1 and table[-1, header.index("foothold_x")] >= 3.0 - 1e-9
     np.testing.assert_array_equal(table[:, 0], np.arange(table.shape[0]))
 
 

@@ -86,6 +86,18 @@ def test_retries_recover_transient_failures(tmp_path):
     np.testing.assert_array_equal(res.value, [1.0, 4.0, 9.0])
 
 
+def test_retries_recover_on_a_dask_cluster_with_its_default_executor(tmp_path):
+    """Dask names a task by its arguments; a resubmission must still run again."""
+    distributed = pytest.importorskip("distributed", reason="dask[distributed] not installed")
+    with distributed.LocalCluster(n_workers=1, threads_per_worker=2, processes=False,
+                                  dashboard_address=None) as cluster, \
+            distributed.Client(cluster) as client:
+        res = sweep(functools.partial(flaky, marker=str(tmp_path)), {"x": [1.0, 2.0, 3.0]},
+                    executor=client.get_executor(), retries=1)
+    assert res.ok.all() and (res.attempts == 2).all(), res.errors
+    np.testing.assert_array_equal(res.value, [1.0, 4.0, 9.0])
+
+
 def test_exhausted_retries_record_the_error_per_case():
     res = sweep(always_fails, [{"x": 0.5}, {"x": 2.0}], workers=1, retries=2)
     assert res.ok.tolist() == [True, False]

@@ -5,8 +5,12 @@ module. Numbers the page shows are compared with the API's own answers to the sa
 request, made by the test. Screenshots of every view go to ``test-artifacts/``.
 """
 
+import csv
+import io
+import json
 from urllib.parse import urlparse
 
+import numpy as np
 import pytest
 from ui_helpers import (
     ARTIFACTS,
@@ -325,7 +329,7 @@ def test_screenshots_of_each_view_and_the_phone_layout(browser, server):
         page.close()
     page, _ = open_page(browser, server, viewport=PHONE)
     try:
-        for tab in ("design", "simulate", "cycle", "plan"):
+        for tab in ("design", "simulate", "cycle", "plan", "analysis"):
             page.click(f"#tab-{tab}")
             # Nothing sticks out sideways at phone width.
             assert page.evaluate("document.documentElement.scrollWidth") <= PHONE["width"], tab
@@ -338,7 +342,7 @@ def test_screenshots_of_each_view_and_the_phone_layout(browser, server):
 def test_every_input_has_a_label(browser, server):
     page, _ = open_page(browser, server)
     try:
-        for tab in ("design", "simulate", "cycle", "plan"):
+        for tab in ("design", "simulate", "cycle", "plan", "analysis"):
             page.click(f"#tab-{tab}")
         unlabeled = page.evaluate("""() => [...document.querySelectorAll('input, select')]
             .filter(i => i.type !== 'hidden' && !(i.labels && i.labels.length)
@@ -347,3 +351,128 @@ def test_every_input_has_a_label(browser, server):
         assert unlabeled == []
     finally:
         page.close()
+
+
+def _canvas_pixels(png: bytes) -> dict[str, int]:
+    """Pixels of a canvas screenshot: all, not the white background, and the heat map's
+    converged blue (#1f5fbf, hue 216°) and walked-but-not-converged yellow (#fcc419, 45°)."""
+    from PIL import Image
+
+    rgb = np.asarray(Image.open(io.BytesIO(png)).convert("RGB"), dtype=int)
+    hsv = np.asarray(Image.open(io.BytesIO(png)).convert("HSV"), dtype=float)
+    hue, sat = hsv[..., 0] * 360.0 / 255.0, hsv[..., 1] / 255.0
+    return {"all": rgb.shape[0] * rgb.shape[1],
+            "painted": int(np.count_nonzero((rgb < 250).any(axis=2))),
+            "blue": int(np.count_nonzero((sat > 0.45) & (np.abs(hue - 216.0) < 10))),
+            "yellow": int(np.count_nonzero((sat > 0.45) & (np.abs(hue - 45.0) < 10)))}
+
+
+def _downloaded(page, selector: str) -> str:
+    with page.expect_download() as info:
+        page.click(selector)
+    return info.value.path().read_text()
+
+
+def test_analysis_basin_draws_a_heat_map_and_exports_it(browser, server):
+    page, rec = open_page(browser, server)
+    try:
+        page.click("#tab-analysis")
+        assert page.input_value("#analysis-kind") == "basin"
+        # Over a cap: the server's sentence goes beside the field, and nothing runs.
+        page.fill("#analysis-basin-dq1-num", "102")
+        page.click("#analysis-run")
+        error = page.wait_for_selector("#analysis-basin-dq1-num-error:not([hidden])")
+        status, body = server.post("/api/analysis/basin",
+                                   {"dq1": {"start": -0.6, "stop": 0.6, "num": 102}})
+        assert status == 422 and error.text_content() == body["detail"][0]["msg"]
+        assert page.get_attribute("#analysis-basin-dq1-num", "aria-invalid") == "true"
+        # A tiny basin: 7 × 7 states, 8 steps each.
+        for name, value in (("dq1-num", "7"), ("dq2-num", "7"), ("steps", "8")):
+            page.fill(f"#analysis-basin-{name}", value)
+        page.click("#analysis-run")
+        page.wait_for_selector("#view-analysis[data-state=succeeded]", timeout=120_000)
+        assert page.is_hidden("#analysis-basin-dq1-num-error")
+        canvas = page.locator("#analysis-canvas")
+        assert canvas.get_attribute("data-drawn") == "heatmap"
+        assert canvas.get_attribute("data-cells") == "49"
+        result = server.get(urlparse(page.get_attribute("#analysis-json", "href")).path)
+        assert result["steps"] == 8 and len(result["dq1"]) == len(result["dq2"]) == 7
+        converged = sum(map(sum, result["converged"]))
+        assert 0 < converged < 49  # the fixed point converges, the corners do not
+        legend = page.text_content("#analysis-legend")
+        assert f"converged to the cycle: {converged} (" in legend
+        assert result["message"] in page.text_content("#analysis-status")
+        # The cells are on screen: most of the canvas is painted, blue where converged.
+        outcome = canvas.screenshot()
+        px = _canvas_pixels(outcome)
+        assert px["painted"] > 0.5 * px["all"], px
+        assert px["blue"] > 200 * converged and px["yellow"] + px["blue"] > 0, px
+        shot(page, "ui_analysis_basin_1280.png")
+        # The exports are the stored result: the JSON as is, the CSV a row per state.
+        assert json.loads(_downloaded(page, "#analysis-json")) == result
+        rows = list(csv.DictReader(io.StringIO(_downloaded(page, "#analysis-csv"))))
+        assert len(rows) == 49
+        assert [float(r["converged"]) for r in rows] == [
+            float(c) for row in result["converged"] for c in row]
+        # Another view of the same result: the distance to the fixed point, a colour bar.
+        page.select_option("#analysis-view", "distance")
+        legend = page.text_content("#analysis-legend")
+        assert "fell or failed" in legend and "converged to the cycle" not in legend
+        assert canvas.get_attribute("data-drawn") == "heatmap"
+        assert canvas.screenshot() != outcome
+        # Phone width: the heat map follows the column, nothing sticks out.
+        page.set_viewport_size(PHONE)
+        wait_for(lambda: canvas.bounding_box()["width"] < PHONE["width"], what="the redraw")
+        assert page.evaluate("document.documentElement.scrollWidth") <= PHONE["width"]
+        assert _canvas_pixels(canvas.screenshot())["painted"] > 0
+        (ARTIFACTS / "ui_analysis_basin_390.png").write_bytes(page.screenshot(full_page=True))
+    finally:
+        page.close()
+    # The browser logs the one 422 asked for above; nothing else.
+    assert [e for e in rec.errors if "status of 422" not in e] == []
+    assert rec.hosts() <= LOCAL_HOSTS, rec.hosts()
+
+
+def test_analysis_shape_sweep_and_bifurcation_from_the_ui(browser, server):
+    page, rec = open_page(browser, server)
+    try:
+        page.click("#tab-analysis")
+        page.select_option("#analysis-kind", "shape")
+        for axis in ("offset1", "offset2"):
+            page.fill(f"#analysis-shape-{axis}-num", "5")
+        page.click("#analysis-run")
+        page.wait_for_selector("#view-analysis[data-state=succeeded]", timeout=120_000)
+        canvas = page.locator("#analysis-canvas")
+        assert canvas.get_attribute("data-cells") == "25"
+        result = server.get(urlparse(page.get_attribute("#analysis-json", "href")).path)
+        assert len(result["offset1"]) == 5 and result["model"] == scenario(page)["model"][
+            "parameters"]
+        px = _canvas_pixels(canvas.screenshot())
+        assert px["painted"] > 0.5 * px["all"], px
+        shot(page, "ui_analysis_shape_1280.png")
+        # A two-slope diagram across the first period doubling: 1 point, then 2.
+        page.select_option("#analysis-kind", "bifurcation")
+        for name, value in (("slopes-start", "0.07"), ("slopes-stop", "0.079"),
+                            ("slopes-num", "2"), ("transient", "40"), ("record", "4")):
+            page.fill(f"#analysis-bifurcation-{name}", value)
+        page.click("#analysis-run")
+        page.wait_for_selector("#view-analysis[data-state=succeeded]", timeout=120_000)
+        assert canvas.get_attribute("data-drawn") == "scatter"
+        diagram = server.get(urlparse(page.get_attribute("#analysis-json", "href")).path)
+        assert diagram["branches"] == [1, 2]
+        assert canvas.get_attribute("data-points") == "3"
+        shot(page, "ui_analysis_bifurcation_1280.png")
+        # A basin at the caps (64 × 64 states, 24 steps) runs for a while: cancel it.
+        page.select_option("#analysis-kind", "basin")
+        for name, value in (("dq1-num", "64"), ("dq2-num", "64"), ("steps", "24")):
+            page.fill(f"#analysis-basin-{name}", value)
+        page.click("#analysis-run")
+        page.wait_for_selector("#view-analysis .job-text:text('/ 4096 states')", timeout=60_000)
+        page.click("#view-analysis .job button")
+        page.wait_for_selector("#view-analysis[data-state=cancelled]", timeout=60_000)
+        assert "cancelled by request" in page.text_content("#analysis-status")
+        job = server.get(f"/api/jobs/{page.get_attribute('#view-analysis .job', 'data-job-id')}")
+        assert job["status"] == "cancelled" and job["kind"] == "basin"
+    finally:
+        page.close()
+    assert rec.errors == []

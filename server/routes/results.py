@@ -6,6 +6,7 @@ from fastapi import APIRouter, HTTPException, Response
 
 from server.convert import Output
 from server.errors import error_responses
+from server.schemas.analysis import BasinResult, BifurcationResult, ShapeSweepResult
 from server.schemas.library import LibraryInfo
 from server.schemas.limit_cycle import LimitCycleResult
 from server.schemas.plan import ExecutionResult, PlanResult
@@ -26,7 +27,8 @@ def _find(services: ServicesDep, result_id: str) -> Output:
 
 @router.get("/results/{result_id}.json",
             response_model=(SimulateResult | LimitCycleResult | TerrainResult | PlanResult
-                            | ExecutionResult | LibraryInfo),
+                            | ExecutionResult | LibraryInfo | BifurcationResult | BasinResult
+                            | ShapeSweepResult),
             responses=error_responses(404), summary="A stored result as JSON",
             description="The body the computing request returned, byte for byte.")
 async def result_json(result_id: str, services: ServicesDep) -> Response:
@@ -41,7 +43,9 @@ async def result_json(result_id: str, services: ServicesDep) -> Response:
           "description": "a header row, then one row per sample (simulation and plan "
                          "execution: t, step, q, dq, torque, energy, stance foot, hip, swing "
                          "foot; limit cycle: eigenvalues; terrain: the profile; plan: one "
-                         "row per step; library: its configurations)"},
+                         "row per step; library: its configurations; bifurcation diagram: a row "
+                         "per slope and distinct value; basin: a row per grid state; shape "
+                         "sweep: a row per shape)"},
     **error_responses(404)}, summary="A stored result as CSV", response_class=Response)
 async def result_csv(result_id: str, services: ServicesDep) -> Response:
     out = _find(services, result_id)

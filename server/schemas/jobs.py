@@ -11,7 +11,8 @@ from server.schemas.limit_cycle import LimitCycleRequest
 from server.schemas.simulate import SimulateRequest
 
 JobStatus = Literal["queued", "running", "succeeded", "failed", "cancelled"]
-JobKind = Literal["simulate", "limit_cycle", "library", "plan_execute"]
+JobKind = Literal["simulate", "limit_cycle", "library", "plan_execute", "bifurcation", "basin",
+                  "shape_sweep"]
 EventType = Literal["queued", "started", "progress", "succeeded", "failed", "cancelled"]
 
 TimeLimit = Field(None, gt=0.0, le=86_400.0,
@@ -35,9 +36,12 @@ class LimitCycleJobRequest(LimitCycleRequest):
 
 class JobProgress(BaseModel):
     unit: str = Field(description="'steps' (simulate, plan execution), 'evaluations' "
-                                  "(return-map calls) or 'primitives' (library build)")
+                                  "(return-map calls), 'primitives' (library build), "
+                                  "'slopes' (bifurcation diagram), 'states' (basin) or "
+                                  "'shapes' (shape sweep)")
     done: int = Field(description="steps completed / return-map evaluations started / "
-                                  "primitives analysed")
+                                  "primitives analysed / slopes walked / grid states walked "
+                                  "/ shapes analysed")
     total: int | None = Field(description="steps asked for; null when not known ahead")
     fraction: float | None = Field(description="done / total, when total is known")
     t: float | None = Field(description="simulated time reached [s]")

@@ -36,7 +36,12 @@ class LibrarySpecBody(Request):
         default_factory=lambda: list(LibrarySpec.height_changes), min_length=1,
         max_length=MAX_CONFIGURATIONS, description="strictly increasing [m]")
     slope_end: float = Field(LibrarySpec.slope_end, ge=-10.0, le=10.0,
-                             description="φ'(θf) of every primitive")
+                             description="φ'(θf) of every primitive when touchdown_descent "
+                                         "is null")
+    touchdown_descent: float | None = Field(
+        LibrarySpec.touchdown_descent, ge=0.0, le=2.0,
+        description="vertical over horizontal speed of the swing foot coming down onto its "
+                    "foothold; sets each landing configuration's φ'(θf); null: slope_end")
     shapes: list[fixed(Offset, 2)] = Field(  # type: ignore[valid-type]
         default_factory=lambda: [list(s) for s in LibrarySpec.shapes], min_length=1,
         max_length=MAX_SHAPES, description="offsets of the two inner Bézier coefficients [rad]")
@@ -91,6 +96,7 @@ class LibrarySpecOut(BaseModel):
     step_lengths: list[float]
     height_changes: list[float]
     slope_end: float
+    touchdown_descent: float | None
     shapes: list[Pair]
     u_max: float | None
     mu: float | None

@@ -1,9 +1,11 @@
 // The scenario: everything needed to reproduce what the page shows (model, gait, terrain,
-// simulation and planner settings). It lives in the URL hash as base64url-encoded JSON, so
+// simulation, planner and analysis settings). It lives in the URL hash as base64url-encoded JSON, so
 // a link or a reload reproduces it, and it can be exported and imported as a JSON file.
 
 export const FORMAT = "gait-explorer/scenario";
 export const VERSION = 1;
+/** The passive Goswami walker's fixed point on the 0.0525 rad slope (Drake's convention). */
+const PASSIVE = [-0.21877462, 0.32377462, 1.09286681, 0.37613459];
 
 /** The scenario a first visit starts from (the model comes from GET /api/presets). */
 export function defaultScenario() {
@@ -18,7 +20,7 @@ export function defaultScenario() {
       terrain: { generator: "random_blocks", seed: 7, length: 6, block_length: [0.4, 1.0],
                  height_change: [-0.02, 0.02], run_up: 1.0 },
       controller: { kind: "vhc", kp: 2500, kd: 100, u_max: null },
-      start: { z0: null, drake: [-0.21877462, 0.32377462, 1.09286681, 0.37613459] },
+      start: { z0: null, drake: [...PASSIVE] },
       steps: 12,
       job: false,
     },
@@ -33,6 +35,17 @@ export function defaultScenario() {
       z0: null,
       horizon: 3,
       exec_planner: "best_first_viability",
+    },
+    analysis: {
+      kind: "basin",
+      view: { basin: "outcome", bifurcation: "period" },
+      basin: { slope: 0.0525, guess: [...PASSIVE], "dq1.start": -0.6, "dq1.stop": 0.6, "dq1.num": 21,
+               "dq2.start": -2.0, "dq2.stop": 2.0, "dq2.num": 21, steps: 20, tol: 1e-3 },
+      bifurcation: { "slopes.start": 0.06, "slopes.stop": 0.08, "slopes.num": 21, transient: 100, record: 16,
+                     tol: 1e-4, start: [...PASSIVE], settle: true },
+      shape: { "offset1.start": -0.9, "offset1.stop": 0.3, "offset1.num": 25, "offset2.start": -0.9,
+               "offset2.stop": 0.3, "offset2.num": 25, step_length: 0.3, height_change: 0.0, slope_end: -1.5,
+               u_max: null, mu: null },
     },
   };
 }
