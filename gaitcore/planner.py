@@ -330,23 +330,37 @@ def _stop(search: _Search, tree: _Tree, i: int, expanded: int, max_nodes: int,
 
 
 def _terrain_viability(search: _Search, start: Start) -> ViabilityMap:
-    """The viable sets for this terrain and goal, reused across the replans of one walk
-    (same library, terrain object, rules and target, start on the same lattice).
+    """The viable sets for this terrain and goal.
 
-    The target is the goal's x, or with a step goal the least x that many steps reach:
-    every plan that meets the goal passes that x, so pruning by the map is safe."""
-    g, lib = search.goal, search.lib
-    target = math.inf if g.x is None else g.x
-    if g.steps is not None:
-        target = min(target, start.x + g.steps * float(search.lengths.min()))
-    cached = lib._cache.get("terrain_viability")
-    if cached is not None:
-        terrain, rules, vmap = cached
+    With a goal x alone the map is exact. A step goal has no single x, so two bounds:
+    the x that many steps reach at the longest (``x₀ + n L_max``; a walker that gets
+    there has taken them all, from any node on the way, so this map is sufficient and a
+    search inside it meets no dead end), used when the start is viable in it; else the x
+    they reach at the shortest (``x₀ + n L_min``, necessary: every plan passes it), which
+    still proves that no plan exists when the start is not viable in it either."""
+    g = search.goal
+    goal_x = math.inf if g.x is None else g.x
+    if g.steps is None:
+        return _cached_map(search, start, goal_x)
+    lengths = search.lengths
+    sufficient = _cached_map(search, start, min(goal_x, start.x + g.steps * lengths.max()))
+    if sufficient.contains(start.x, start.configuration, start.z):
+        return sufficient
+    return _cached_map(search, start, min(goal_x, start.x + g.steps * lengths.min()))
+
+
+def _cached_map(search: _Search, start: Start, target: float) -> ViabilityMap:
+    """A viability map, reused across the replans of one walk (same library, terrain
+    object, rules and target, start on the same lattice); the last two are kept."""
+    lib = search.lib
+    kept = lib._cache.setdefault("terrain_viability", [])
+    for terrain, rules, vmap in kept:
         if (terrain is search.terrain and rules == search.rules and vmap.target == target
                 and vmap.index(start.x) is not None):
             return vmap
     vmap = viability_map(lib, search.terrain, start.x, target, search.rules)
-    lib._cache["terrain_viability"] = (search.terrain, search.rules, vmap)
+    kept.append((search.terrain, search.rules, vmap))
+    del kept[:-2]
     return vmap
 
 
