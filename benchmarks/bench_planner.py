@@ -1,11 +1,12 @@
 """Benchmark: footstep planners over seeded block courses, and library generation.
 
 For each planner, on the same seeded courses and goals: success rate, median and p95
-planning wall time, median nodes expanded, for libraries of ~100 and ~1000 primitives
-(and the 3600-primitive default library, four shapes). Courses: blocks 0.4–1.0 m long with
-height changes in 2.5 cm steps up to ±5 cm (heights within ±5 cm), goals x = 10 m and 100
-footsteps; and milder courses (heights within ±2.5 cm), the same goals. Each course has 3 m
-of flat run-up; the walker starts 2.9 m before the first block.
+planning wall time, median nodes expanded, for libraries of ~100 and ~1000 primitives,
+the 3600-primitive default (four shapes) and one of 7200 (eight shapes). Courses: blocks
+0.4–1.0 m long with height changes in 2.5 cm steps up to ±5 cm (heights within ±5 cm),
+goals x = 10 m and 100 footsteps; and milder courses (heights within ±2.5 cm), the same
+goals. Each course has 3 m of flat run-up; the walker starts 2.9 m before the first
+block.
 
 ``viable`` counts the courses on which a plan exists at all for that library: the
 terrain-aware backward recursion (:mod:`gaitcore.viability`) is exact, so a course it
@@ -40,11 +41,14 @@ from gaitcore.viability import viability_map
 MODEL = CompassGait.heavy_hip()
 HEIGHTS = (-0.05, -0.025, 0.0, 0.025, 0.05)
 STRONG = ((-1.5, -1.5),)
+#: The default's four shapes and four more: more ways to place a foot and pump energy.
+EIGHT = (*LibrarySpec().shapes, (-0.3, -0.9), (-1.2, -2.4), (-2.4, -1.2), (-3.0, -3.0))
 LIBRARIES = {
     "100 (2 lengths × 5 heights, 1 shape)": LibrarySpec(
         step_lengths=(0.3, 0.4), height_changes=HEIGHTS, shapes=STRONG),
     "900 (6 lengths × 5 heights, 1 shape)": LibrarySpec(shapes=STRONG),
     "3600 (the default: 6 × 5, 4 shapes)": LibrarySpec(),
+    "7200 (6 × 5, 8 shapes)": LibrarySpec(shapes=EIGHT),
 }
 #: name → (largest height change, height band, goals)
 COURSES = {
@@ -85,11 +89,17 @@ def _row(name, cname, gname, planner, runs, n):
           f"{int(np.median([r.nodes_expanded for r in runs])):7d}", flush=True)
 
 
-def planner_table(n_courses: int) -> None:
+def chosen(only: str | None) -> dict[str, LibrarySpec]:
+    """The libraries whose name contains one of the comma-separated ``only`` (all: None)."""
+    picks = None if only is None else only.split(",")
+    return {k: v for k, v in LIBRARIES.items() if picks is None or any(p in k for p in picks)}
+
+
+def planner_table(n_courses: int, only: str | None) -> None:
     print(f"Planning, {n_courses} seeded courses per row, time limit 1 s, walker heavy_hip")
     print(f"{'library':40s} {'course':8s} {'goal':9s} {'planner':28s} {'success':>8s} "
           f"{'p50 ms':>8s} {'p95 ms':>8s} {'nodes':>7s}")
-    for name, spec in LIBRARIES.items():
+    for name, spec in chosen(only).items():
         lib = build_library(MODEL, spec)
         start = start_for(lib)
         for cname, (change, band, goals) in COURSES.items():
@@ -129,11 +139,15 @@ def generation_table() -> None:
     print(f"  default library, 3600 primitives, all cores: {full:.2f} s")
 
 
-def execution_table(n: int) -> None:
+def execution_table(n: int, only: str | None) -> None:
+    if n <= 0:
+        return
     print(f"\nReceding horizon in the full simulation, {n} courses, best_first_viability "
           "replanning to the goal after every step (map reused)")
-    for name in ("900 (6 lengths × 5 heights, 1 shape)", "3600 (the default: 6 × 5, 4 shapes)"):
-        lib = build_library(MODEL, LIBRARIES[name])
+    for name, spec in chosen(only).items():
+        if name.startswith("100 "):
+            continue
+        lib = build_library(MODEL, spec)
         start = start_for(lib)
         for cname, (change, band, goals) in COURSES.items():
             gname, goal = goals[0]
@@ -159,10 +173,14 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--courses", type=int, default=20, help="courses per planner row")
     parser.add_argument("--execute", type=int, default=100, help="courses for execution")
+    parser.add_argument("--libraries", metavar="TEXT",
+                        help="only the libraries whose name contains TEXT (comma-separated: "
+                             "any of them, e.g. 900,3600)")
     args = parser.parse_args()
-    planner_table(args.courses)
-    generation_table()
-    execution_table(args.execute)
+    planner_table(args.courses, args.libraries)
+    if args.libraries is None:
+        generation_table()
+    execution_table(args.execute, args.libraries)
 
 
 if __name__ == "__main__":

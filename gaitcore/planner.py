@@ -130,19 +130,31 @@ class _Search:
         self._nominal()
 
     # -- expansion ---------------------------------------------------------------------
-    def children(self, x: float, h: float, config: int, z: float):
-        """Feasible primitives from a node: ``(k, x', h', z⁺', z⁻)`` arrays."""
+    def children(self, x: float, h: float, config: int, z: float,
+                 vmap: ViabilityMap | None = None):
+        """Feasible primitives from a node: ``(k, x', h', z⁺', z⁻)`` arrays. With a
+        viability map the foothold checks were done when it was built: its moves from
+        ``x`` are cut to the configuration and the speed."""
         lib = self.lib
-        ks = lib.feasible_from(config, z)
-        if ks.size == 0:
-            return None
-        ends = lib.end[ks]
-        x_new = x + self.lengths[ends]
-        h_new = h + self.heights[ends]
-        ok = self.footholds.valid(ks, x, h, x_new, h_new)
-        if not ok.any():
-            return None
-        ks, ends, x_new, h_new = ks[ok], ends[ok], x_new[ok], h_new[ok]
+        i = None if vmap is None else vmap.index(x)
+        if i is not None and vmap.moves[i] is not None:
+            ks = vmap.moves[i]
+            ks = ks[(lib.start[ks] == config) & (lib.z_lo[ks] <= z) & (z <= lib.z_hi[ks])]
+            if ks.size == 0:
+                return None
+            ends = lib.end[ks]
+            x_new, h_new = x + self.lengths[ends], h + self.heights[ends]
+        else:
+            ks = lib.feasible_from(config, z)
+            if ks.size == 0:
+                return None
+            ends = lib.end[ks]
+            x_new = x + self.lengths[ends]
+            h_new = h + self.heights[ends]
+            ok = self.footholds.valid(ks, x, h, x_new, h_new)
+            if not ok.any():
+                return None
+            ks, ends, x_new, h_new = ks[ok], ends[ok], x_new[ok], h_new[ok]
         z_minus = lib.gamma_f[ks] * z + lib.psi_f[ks]
         z_next = lib.delta[ends] ** 2 * z_minus
         return ks, x_new, h_new, z_next, z_minus
@@ -166,6 +178,9 @@ class _Search:
         """The flat periodic primitive whose fixed point sits best inside its interval:
         the energy the simple heuristic steers towards."""
         lib = self.lib
+        if "nominal" in lib._cache:  # a property of the library alone
+            self.e_nominal, self.k_scale = lib._cache["nominal"]
+            return
         best, self.e_nominal, self.k_scale = -math.inf, 0.0, 1.0
         for c in np.flatnonzero(np.abs(self.heights) < 1e-12):
             for k in np.flatnonzero((lib.start == c) & (lib.end == c) & lib.feasible):
@@ -180,6 +195,7 @@ class _Search:
                     best = margin
                     self.e_nominal = lib.kinetic_f[k] * z_minus + lib.potential_f[k]
                     self.k_scale = max(1e-9, lib.kinetic_f[k] * z_minus)
+        lib._cache["nominal"] = (self.e_nominal, self.k_scale)
 
     def energy(self, ks: np.ndarray, z_minus: np.ndarray, h: float) -> np.ndarray:
         lib = self.lib
@@ -329,7 +345,7 @@ def _stop(search: _Search, tree: _Tree, i: int, expanded: int, max_nodes: int,
     return None
 
 
-def _terrain_viability(search: _Search, start: Start) -> ViabilityMap:
+def _terrain_viability(search: _Search, start: Start, deadline: float) -> ViabilityMap:
     """The viable sets for this terrain and goal.
 
     With a goal x alone the map is exact. A step goal has no single x, so two bounds:
@@ -341,15 +357,17 @@ def _terrain_viability(search: _Search, start: Start) -> ViabilityMap:
     g = search.goal
     goal_x = math.inf if g.x is None else g.x
     if g.steps is None:
-        return _cached_map(search, start, goal_x)
+        return _cached_map(search, start, goal_x, deadline)
     lengths = search.lengths
-    sufficient = _cached_map(search, start, min(goal_x, start.x + g.steps * lengths.max()))
+    sufficient = _cached_map(search, start, min(goal_x, start.x + g.steps * lengths.max()),
+                             deadline)
     if sufficient.contains(start.x, start.configuration, start.z):
         return sufficient
-    return _cached_map(search, start, min(goal_x, start.x + g.steps * lengths.min()))
+    return _cached_map(search, start, min(goal_x, start.x + g.steps * lengths.min()), deadline)
 
 
-def _cached_map(search: _Search, start: Start, target: float) -> ViabilityMap:
+def _cached_map(search: _Search, start: Start, target: float, deadline: float
+                ) -> ViabilityMap:
     """A viability map, reused across the replans of one walk (same library, terrain
     object, rules and target, start on the same lattice); the last two are kept."""
     lib = search.lib
@@ -358,7 +376,8 @@ def _cached_map(search: _Search, start: Start, target: float) -> ViabilityMap:
         if (terrain is search.terrain and rules == search.rules and vmap.target == target
                 and vmap.index(start.x) is not None):
             return vmap
-    vmap = viability_map(lib, search.terrain, start.x, target, search.rules)
+    vmap = viability_map(lib, search.terrain, start.x, target, search.rules,
+                         deadline=deadline)
     kept.append((search.terrain, search.rules, vmap))
     del kept[:-2]
     return vmap
@@ -399,7 +418,11 @@ def _best_first(search: _Search, tree: _Tree, planner: str, max_nodes: int, dead
     if planner == "best_first_viability":
         if viable is None:
             viable = lib._cache["viable"] = viable_speeds(lib)
-        vmap = _terrain_viability(search, Start(tree.x[0], tree.config[0], tree.z[0]))
+        try:
+            vmap = _terrain_viability(search, Start(tree.x[0], tree.config[0], tree.z[0]),
+                                      deadline)
+        except TimeoutError:
+            return None, 0, PlanStatus.TIME_LIMIT
         if not vmap.contains(tree.x[0], tree.config[0], tree.z[0]):
             v = vmap.intervals(tree.x[0], tree.config[0])
             where = ("no entry speed" if v.size == 0 else "only entry speeds in " + ", ".join(
@@ -417,7 +440,7 @@ def _best_first(search: _Search, tree: _Tree, planner: str, max_nodes: int, dead
         if stop is not None:
             return (i if stop is PlanStatus.SUCCESS else None), expanded, stop
         expanded += 1
-        ch = search.children(tree.x[i], tree.h[i], tree.config[i], tree.z[i])
+        ch = search.children(tree.x[i], tree.h[i], tree.config[i], tree.z[i], vmap)
         if ch is None:
             continue
         ks, xs, hs, zs, zm = ch

@@ -24,6 +24,7 @@ execution computes it once and reuses it for every replan.
 from __future__ import annotations
 
 import math
+import time
 from dataclasses import dataclass
 
 import numpy as np
@@ -48,12 +49,16 @@ class ViabilityMap:
         sets: (P, C, MAX_INTERVALS, 2) intervals ``[lo, hi]`` of ``V(x, a)``, NaN-padded.
         target: a foothold at or beyond it is the goal [m].
         exact: False if some node's set was enlarged by joining intervals.
+        moves: per position, the primitives with a valid foothold and swing from it that
+            land on a node with a non-empty set (ascending ids; the planner's children
+            are these, cut to the entry speed), or None beyond the target.
     """
 
     positions: np.ndarray
     sets: np.ndarray
     target: float
     exact: bool
+    moves: tuple[np.ndarray | None, ...]
 
     def index(self, x: float) -> int | None:
         """Lattice index of foothold ``x``, or None if ``x`` is not on the lattice."""
@@ -145,8 +150,12 @@ def _merge(owner: np.ndarray, lo: np.ndarray, hi: np.ndarray, out: np.ndarray) -
 
 
 def viability_map(library: PrimitiveLibrary, terrain: Terrain, start_x: float,
-                  target: float, rules: FootholdRules = FootholdRules()) -> ViabilityMap:
-    """The viable sets of every lattice foothold between ``start_x`` and ``target``."""
+                  target: float, rules: FootholdRules = FootholdRules(), *,
+                  deadline: float | None = None) -> ViabilityMap:
+    """The viable sets of every lattice foothold between ``start_x`` and ``target``.
+
+    ``deadline`` (a ``time.perf_counter()`` value): past it, raise :class:`TimeoutError`.
+    """
     if not (math.isfinite(start_x) and math.isfinite(target)):
         raise ValueError(f"start_x and target must be finite, got {start_x!r}, {target!r}")
     lib = library
@@ -162,10 +171,15 @@ def viability_map(library: PrimitiveLibrary, terrain: Terrain, start_x: float,
     footholds = Footholds(lib, terrain, rules)
     ground = terrain.height(positions)
     exact = True
+    moves: list[np.ndarray | None] = [np.empty(0, dtype=int)] * n_pos
     for i in range(n_pos - 1, -1, -1):
+        if deadline is not None and i % 16 == 0 and time.perf_counter() > deadline:
+            raise TimeoutError(f"the viability map was not done by the deadline "
+                               f"({n_pos - 1 - i} of {n_pos} footholds)")
         x = float(positions[i])
         if x >= target - 1e-9:
             sets[i, :, 0] = (0.0, math.inf)
+            moves[i] = None
             continue
         x_new = x + lengths[ends]
         j = np.clip(np.searchsorted(positions, x_new - _QUANTUM), 0, n_pos - 1)
@@ -179,6 +193,7 @@ def viability_map(library: PrimitiveLibrary, terrain: Terrain, start_x: float,
                                   float(ground[i]) + heights[ends[sel]])]
         if sel.size == 0:
             continue
+        moves[i] = ks[sel]
         # Preimage of every successor interval under the step map, cut to the interval.
         lo = (nxt[sel, :, 0] / d2[sel, None] - psi[sel, None]) / gamma[sel, None]
         hi = (nxt[sel, :, 1] / d2[sel, None] - psi[sel, None]) / gamma[sel, None]
@@ -188,7 +203,8 @@ def viability_map(library: PrimitiveLibrary, terrain: Terrain, start_x: float,
         owner = np.broadcast_to(starts[sel, None], lo.shape)[keep]
         if owner.size:
             exact &= _merge(owner, lo[keep], hi[keep], sets[i])
-    return ViabilityMap(positions=positions, sets=sets, target=float(target), exact=exact)
+    return ViabilityMap(positions=positions, sets=sets, target=float(target), exact=exact,
+                        moves=tuple(moves))
 
 
 __all__ = ["MAX_INTERVALS", "MAX_POSITIONS", "ViabilityMap", "viability_map"]

@@ -166,3 +166,14 @@ def test_a_step_up_is_planned_and_walked_in_the_full_simulation(small):
     assert np.any(np.diff(run.footholds[:, 1]) > 0.02), "the walk must climb the block"
     for s in run.steps:
         assert s.simulated_theta_dot == pytest.approx(s.predicted_theta_dot, rel=1e-6)
+
+
+def test_the_map_keeps_to_the_planning_time_limit(small):
+    terrain = random_blocks(seed=5, length=30.0, height_change=(-0.025, 0.025),
+                            height_step=0.025, max_height=0.025)
+    start = Start(-0.9, small.configuration_of(0.25, 0.0), start_speed(small, 0.25))
+    p = plan(small, terrain, start, Goal(x=25.0), planner="best_first_viability",
+             time_limit=1e-4)
+    assert p.status is PlanStatus.TIME_LIMIT and "time_limit" in p.message
+    with pytest.raises(TimeoutError, match="deadline"):
+        viability_map(small, terrain, -0.9, 25.0, deadline=0.0)
