@@ -12,7 +12,7 @@ block.
 terrain-aware backward recursion (:mod:`gaitcore.viability`) is exact, so a course it
 rejects has no plan in the library, and no planner can do better. Its time ("map") is
 spent once per terrain and goal; ``best_first_viability`` is timed with the map built
-(first plan) and reused (a replan).
+(first plan, time limit 10 s) and reused (a replan, 1 s).
 
 Then the library generation time on all cores against one process (the baseline, same
 run), and the receding-horizon success rate in the full simulation.
@@ -118,7 +118,7 @@ def planner_table(n_courses: int, only: str | None) -> None:
                     if p == "best_first_viability":
                         first, again = [], []
                         for t in terrains:
-                            first.append(plan(lib, t, start, goal, planner=p, time_limit=1.0))
+                            first.append(plan(lib, t, start, goal, planner=p, time_limit=10.0))
                             again.append(plan(lib, t, start, goal, planner=p, time_limit=1.0))
                         _row(name, cname, gname, p + " (first)", first, n_courses)
                         _row(name, cname, gname, p + " (replan)", again, n_courses)

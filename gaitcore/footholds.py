@@ -8,12 +8,13 @@ planned touchdown. All checks are vectorised over the candidate primitives of a 
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
 
 from gaitcore.primitives import PrimitiveLibrary
-from gaitcore.terrain import Terrain
+from gaitcore.terrain import Blocks, Flat, SteppingStones, Terrain
 
 
 @dataclass(frozen=True)
@@ -46,19 +47,29 @@ class Footholds:
         jump = np.abs(terrain.contact_height(self.risers + eps)
                       - terrain.contact_height(self.risers - eps)) > rules.height_tolerance
         self.steps = self.risers[jump]
+        self.piecewise_flat = isinstance(terrain, (Flat, Blocks, SteppingStones))
 
     def valid(self, ks: np.ndarray, x: float, h: float, x_new: np.ndarray,
               h_new: np.ndarray) -> np.ndarray:
-        """Which primitives ``ks`` from stance ``(x, h)`` land validly at ``(x_new, h_new)``.
+        """Which primitives ``ks`` from stance ``(x, h)`` land validly at ``(x_new, h_new)``:
+        :meth:`landing` and :meth:`swing`."""
+        ok = self.landing(x_new, h_new)
+        idx = np.flatnonzero(ok)
+        if idx.size:
+            ok[idx] = self.swing(ks[idx], x, h, x_new[idx], h_new[idx])
+        return ok
 
-        The cheap checks run first; the swing-path check only on what passes them."""
-        ok = self._footholds(x_new, h_new) & self._touchdown(ks, x, x_new)
+    def swing(self, ks: np.ndarray, x: float, h: float, x_new: np.ndarray,
+              h_new: np.ndarray) -> np.ndarray:
+        """The swing checks alone (touchdown, then clearance on what passes it)."""
+        ok = self._touchdown(ks, x, x_new)
         idx = np.flatnonzero(ok)
         if idx.size:
             ok[idx] = self._clearance(ks[idx], x, h, h_new[idx])
         return ok
 
-    def _footholds(self, x: np.ndarray, h: np.ndarray) -> np.ndarray:
+    def landing(self, x: np.ndarray, h: np.ndarray) -> np.ndarray:
+        """Whether each ``(x, h)`` is a valid foothold (surface, height, edge margins)."""
         r, t = self.rules, self.terrain
         m = r.edge_margin
         ok = np.abs(t.height(x) - h) <= r.height_tolerance
@@ -75,6 +86,23 @@ class Footholds:
         ``clearance`` above every other block, strictly above the landing block (which it
         descends onto), and touching down only at the end of the step. Sampled on the
         path table, and exactly (by interpolation along the path) at every riser."""
+        if self.piecewise_flat:
+            # A swing that ends before the next edge ahead passes over the stance block
+            # only, the landing block of the primitives that keep the height (only those
+            # can land there): a property of the primitive alone.
+            ahead = self.steps[self.steps > x]
+            room = float(ahead[0]) - x if ahead.size else math.inf
+            short = self._reach()[ks] < room
+            if short.any():
+                out = np.empty(ks.size, dtype=bool)
+                out[short] = self._clears_flat()[ks[short]]
+                if not short.all():
+                    out[~short] = self._clearance_over_edges(ks[~short], x, h, h_new[~short])
+                return out
+        return self._clearance_over_edges(ks, x, h, h_new)
+
+    def _clearance_over_edges(self, ks: np.ndarray, x: float, h: float, h_new: np.ndarray
+                              ) -> np.ndarray:
         r = self.rules
         path = self.lib.foot_path[ks]                      # (k, T, 2) relative to stance
         xs, ys = x + path[..., 0], h + path[..., 1]
@@ -88,6 +116,28 @@ class Footholds:
         for edge in self.steps[(self.steps > lo) & (self.steps < hi)]:
             ok &= self._over_riser(xs, ys, float(edge)) >= self._riser_top(edge) + r.clearance
         return ok
+
+    def _reach(self) -> np.ndarray:
+        """Per primitive, how far ahead of the stance foot its swing goes [m]."""
+        cache = self.lib._cache
+        if "reach" not in cache:
+            with np.errstate(invalid="ignore"):
+                reach = np.nanmax(self.lib.foot_path[..., 0], axis=1, initial=-np.inf)
+            cache["reach"] = reach + 1e-9
+        return cache["reach"]
+
+    def _clears_flat(self) -> np.ndarray:
+        """Per primitive: the swing foot stays above flat ground at the stance foot's
+        height from ``min_step_length`` ahead until it lands (the check below over one
+        block)."""
+        key = ("clears_flat", self.rules.min_step_length)
+        cache = self.lib._cache
+        if key not in cache:
+            path = self.lib.foot_path
+            check = path[..., 0] >= self.rules.min_step_length
+            check[:, -1] = False
+            cache[key] = np.all(~check | (path[..., 1] >= 1e-9), axis=1)
+        return cache[key]
 
     def _over_riser(self, xs: np.ndarray, ys: np.ndarray, edge: float) -> np.ndarray:
         """Lowest height of each path where it crosses ``x = edge`` (``inf`` if it does not)."""

@@ -188,9 +188,10 @@ def viability_map(library: PrimitiveLibrary, terrain: Terrain, start_x: float,
         ok &= ~np.isnan(nxt[:, 0, 0])
         if not ok.any():
             continue
+        h = float(ground[i])
+        ok &= footholds.landing(x + lengths, h + heights)[ends]   # per configuration
         sel = np.flatnonzero(ok)
-        sel = sel[footholds.valid(ks[sel], x, float(ground[i]), x_new[sel],
-                                  float(ground[i]) + heights[ends[sel]])]
+        sel = sel[footholds.swing(ks[sel], x, h, x_new[sel], h + heights[ends[sel]])]
         if sel.size == 0:
             continue
         moves[i] = ks[sel]

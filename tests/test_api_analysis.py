@@ -8,7 +8,6 @@ CSV) are read back and compared with the same numbers.
 
 import csv
 import io
-import json
 import math
 
 import numpy as np
@@ -29,6 +28,7 @@ from gaitcore import (
 )
 from server import create_app
 from server.settings import Settings
+from tests.job_events import events
 
 MODEL = CompassGait.goswami()
 PASSIVE = [-0.21877462, 0.32377462, 1.09286681, 0.37613459]
@@ -42,17 +42,6 @@ def client(tmp_path_factory):
                                                     shapes=((0.0, 0.0),), grid=101))
     with TestClient(create_app(settings)) as c:
         yield c
-
-
-def events(client, job_id, stop_after=None):
-    out = []
-    with client.stream("GET", f"/api/jobs/{job_id}/events") as stream:
-        for line in stream.iter_lines():
-            if line.startswith("data:"):
-                out.append(json.loads(line[len("data:"):]))
-                if out[-1]["type"] == stop_after:
-                    break
-    return out
 
 
 def run_job(client, path, body):

@@ -1,7 +1,5 @@
 """Jobs: progress events in order, cancel, concurrency, time limit, bounds."""
 
-import json
-
 import pytest
 
 pytest.importorskip("fastapi")
@@ -10,6 +8,7 @@ from fastapi.testclient import TestClient
 from gaitcore import CompassGait, Slope, from_drake, simulate
 from server import create_app
 from server.settings import Settings
+from tests.job_events import events
 
 START = {"convention": "drake", "x": [0.0, 0.0, 0.4, -2.0]}
 SLOPE = {"kind": "slope", "angle": 0.0525}
@@ -23,19 +22,6 @@ def client():
                         job_time_limit=120.0)
     with TestClient(create_app(settings)) as c:
         yield c
-
-
-def events(client, job_id, stop_after=None):
-    """The job's server-sent events, parsed; stop after an event of type ``stop_after``."""
-    out = []
-    with client.stream("GET", f"/api/jobs/{job_id}/events") as stream:
-        assert stream.headers["content-type"].startswith("text/event-stream")
-        for line in stream.iter_lines():
-            if line.startswith("data:"):
-                out.append(json.loads(line[len("data:"):]))
-                if out[-1]["type"] == stop_after:
-                    break
-    return out
 
 
 def test_simulation_job_reports_progress_in_order_and_matches_gaitcore(client):

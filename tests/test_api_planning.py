@@ -30,6 +30,7 @@ from server import create_app
 from server.libraries import cache_name
 from server.settings import Settings
 from server.viewer import DISABLED, stored_walk
+from tests.job_events import events
 from tests.planning_fixtures import PLANNING_MODEL, start_speed
 
 SPEC = LibrarySpec(step_lengths=(0.25, 0.3, 0.35, 0.4), height_changes=(-0.025, 0.0, 0.025),
@@ -68,15 +69,6 @@ def course():
 
 def benchmark_start(lib) -> Start:
     return Start(-0.9, lib.configuration_of(0.3, 0.0), start_speed(lib, 0.3))
-
-
-def events(client, job_id):
-    out = []
-    with client.stream("GET", f"/api/jobs/{job_id}/events") as stream:
-        for line in stream.iter_lines():
-            if line.startswith("data:"):
-                out.append(json.loads(line[len("data:"):]))
-    return out
 
 
 def wait_job(client, job_id):

@@ -177,3 +177,24 @@ def test_the_map_keeps_to_the_planning_time_limit(small):
     assert p.status is PlanStatus.TIME_LIMIT and "time_limit" in p.message
     with pytest.raises(TimeoutError, match="deadline"):
         viability_map(small, terrain, -0.9, 25.0, deadline=0.0)
+
+
+def test_the_flat_swing_shortcut_equals_the_full_clearance_check(small):
+    """Over one block the clearance of a primitive is a property of the primitive alone;
+    the shortcut must agree with the path check everywhere on block courses."""
+    ks = np.flatnonzero(small.feasible)
+    checked = 0
+    for seed in (0, 1):
+        terrain = random_blocks(seed=seed, length=4.0, height_change=(-0.05, 0.05),
+                                height_step=0.025, max_height=0.05)
+        fast, full = Footholds(small, terrain, RULES), Footholds(small, terrain, RULES)
+        full.piecewise_flat = False
+        for x in np.arange(-1.0, 4.0, 0.0125):
+            h = float(terrain.height(x))
+            h_new = h + small.configurations[small.end[ks], 1]
+            keep = np.abs(h_new - h) < 1e-9       # the others cannot land without an edge
+            a = fast._clearance(ks, x, h, h_new)[keep]
+            b = full._clearance(ks, x, h, h_new)[keep]
+            np.testing.assert_array_equal(a, b, err_msg=f"x = {x}")
+            checked += keep.sum()
+    assert checked > 10_000
