@@ -21,16 +21,13 @@ import numpy as np
 from gaitcore import CompassGait, Constraint, Flat, Terrain, find_limit_cycle, hzd_gait, simulate
 from server.convert import Output, limit_cycle_output, simulation_output, terrain_output
 from server.convert_constraints import analyse_zero_dynamics, evaluate_constraint
+from server.progress import PROGRESS_INTERVAL, Progress
 from server.tasks_analysis import TASKS as ANALYSIS_TASKS
 from server.tasks_planning import TASKS as PLANNING_TASKS
-
-Progress = Callable[[dict[str, Any]], None]
 
 #: Periods walked from a limit cycle's fixed point so the 3D view can show it.
 CYCLE_WALK_STEPS = 4
 
-#: Least wall-clock time between two progress reports [s].
-PROGRESS_INTERVAL = 0.1
 
 
 class _Reporting:

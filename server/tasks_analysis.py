@@ -12,7 +12,6 @@ from __future__ import annotations
 
 import concurrent.futures as cf
 import math
-import time
 from collections.abc import Callable
 from typing import Any
 
@@ -31,33 +30,12 @@ from gaitcore import (
 )
 from server.convert import Output
 from server.convert_analysis import basin_output, bifurcation_output, shape_sweep_output
+from server.progress import Progress, Reporter
 
-Progress = Callable[[dict[str, Any]], None]
-
-#: Least wall-clock time between two progress reports [s].
-PROGRESS_INTERVAL = 0.1
 #: States walked in one batch of a basin. A batch costs a fixed overhead per RK4 step
 #: (about as much as 100 states' own work), so blocks much smaller than this run slowly;
 #: larger ones report progress rarely.
 BASIN_BLOCK_STATES = 400
-
-
-class _Reporter:
-    """``report(done)``: a progress report in ``unit`` of ``total``, throttled (the last
-    one, ``done == total``, always goes out)."""
-
-    def __init__(self, progress: Progress | None, unit: str, total: int):
-        self.progress, self.unit, self.total = progress, unit, total
-        self.start, self.last = time.monotonic(), -math.inf
-
-    def __call__(self, done: int) -> None:
-        now = time.monotonic()
-        if self.progress is None or (now - self.last < PROGRESS_INTERVAL
-                                     and done < self.total):
-            return
-        self.last = now
-        self.progress({"unit": self.unit, "done": min(done, self.total), "total": self.total,
-                       "t": None, "elapsed": now - self.start})
 
 
 def run_bifurcation(model: CompassGait, slopes: np.ndarray, q0: np.ndarray, dq0: np.ndarray,
@@ -76,7 +54,7 @@ def run_bifurcation(model: CompassGait, slopes: np.ndarray, q0: np.ndarray, dq0:
         else:
             start["message"] = (f"from the state given: no limit cycle on the first slope "
                                 f"({cycle.message})")
-    report = _Reporter(progress, "slopes", int(slopes.size))
+    report = Reporter(progress, "slopes", int(slopes.size))
     report(0)
     diagram = bifurcation_diagram(model, slopes, q, dq, progress=lambda done, _: report(done),
                                   **options)
@@ -107,7 +85,7 @@ def run_basin(model: CompassGait, angle: float, q_guess: np.ndarray, dq_guess: n
                          "basin to map; try another guess or slope")
     n1, n2 = offsets1.size, offsets2.size
     rows = basin_rows_per_task(n1, n2)
-    report = _Reporter(progress, "states", n1 * n2)
+    report = Reporter(progress, "states", n1 * n2)
     report(0)
     basin = basin_of_attraction(model, cycle, angle, cycle.dq[0] + offsets1,
                                 cycle.dq[1] + offsets2, rows_per_task=rows, workers=1,
@@ -140,7 +118,7 @@ def run_shape_sweep(model: CompassGait, offsets1: np.ndarray, offsets2: np.ndarr
                     ) -> Output:
     """gaitcore.shape_interval_widths over the grid, a row of offset1 at a time; progress
     counts shapes analysed."""
-    report = _Reporter(progress, "shapes", offsets1.size * offsets2.size)
+    report = Reporter(progress, "shapes", offsets1.size * offsets2.size)
     report(0)
     rows = []
     with cf.ThreadPoolExecutor(max_workers=1) as pool:

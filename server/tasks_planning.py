@@ -37,14 +37,11 @@ from server.convert_planning import (
     library_summary,
     plan_output,
 )
+from server.progress import Progress, Reporter
 from server.schemas.plan import GoalSpec, StartRecipe
-
-Progress = Callable[[dict[str, Any]], None]
 
 #: Libraries a worker keeps loaded (the default, and the last few others used).
 CACHED_LIBRARIES = 3
-#: Least wall-clock time between two progress reports of a build [s].
-PROGRESS_INTERVAL = 0.1
 
 _loaded: OrderedDict[tuple[str, int, int], PrimitiveLibrary] = OrderedDict()
 
@@ -102,17 +99,7 @@ def run_library_build(model: CompassGait, spec: LibrarySpec, path: str,
     """gaitcore.build_library in this process (workers are daemons: no children), saved
     to ``path`` through a temporary file, so a cancelled build leaves no library.
     ``header``: the LibraryInfo fields besides the library's own; ``result_id`` is its id."""
-    t0, last = time.monotonic(), 0.0
-
-    def report(done: int, total: int) -> None:
-        nonlocal last
-        now = time.monotonic()
-        if progress is not None and (now - last >= PROGRESS_INTERVAL or done == total):
-            last = now
-            progress({"unit": "primitives", "done": done, "total": total, "t": None,
-                      "elapsed": now - t0})
-
-    lib = build_library(model, spec, workers=1, progress=report)
+    lib = build_library(model, spec, workers=1, progress=Reporter(progress, "primitives"))
     tmp = Path(f"{path}.{os.getpid()}.partial")
     lib.save(tmp)
     os.replace(tmp, path)
