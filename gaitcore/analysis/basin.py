@@ -12,7 +12,7 @@ import numpy as np
 from gaitcore.analysis.sweep import Progress, sweep
 from gaitcore.hybrid.batch import simulate_batch
 from gaitcore.hybrid.limit_cycle import LimitCycle
-from gaitcore.hybrid.simulate import Status
+from gaitcore.hybrid.simulate import WalkStatus
 from gaitcore.model.compass import CompassGait
 from gaitcore.terrain.profiles import Slope
 from gaitcore.vhc.controller import ConstraintController
@@ -119,7 +119,7 @@ def basin_of_attraction(model: CompassGait, cycle: LimitCycle, angle: float,
              .reshape(-1, dq2.size)[:dq1.size] for k, v in stack.items()}
     status = stack["status"].astype(str)
     distance = stack["distance"].astype(float)
-    converged = (status == Status.STEPS_DONE.value) & (distance < tol)
+    converged = (status == WalkStatus.STEPS_DONE.value) & (distance < tol)
     return Basin(dq1=dq1, dq2=dq2, converged=converged, status=status,
                  steps_taken=stack["steps"].astype(int), distance=distance, cycle=cycle,
                  steps=steps, tol=tol)

@@ -28,7 +28,7 @@ class BifurcationDiagram:
             step periods [s] and inter-leg angles at impact ``−π − q2⁻`` [rad]
             (values closer than ``tol`` are one); empty where the walker failed.
         branches: (S,) number of distinct periods (0 where the walker failed).
-        status: (S,) how the walk at each slope ended (:class:`Status` values).
+        status: (S,) how the walk at each slope ended (:class:`WalkStatus` values).
         tol: the distinctness tolerance [s] and [rad].
     """
 

@@ -26,7 +26,7 @@ from numba import njit, prange
 from gaitcore.hybrid import kernel
 from gaitcore.hybrid.compiled import _STATUS_ORDER, problem
 from gaitcore.hybrid.controllers import JointPD
-from gaitcore.hybrid.simulate import MAX_STEPS, MAX_TIME, GuardRule, Status, _check_number
+from gaitcore.hybrid.simulate import MAX_STEPS, MAX_TIME, GuardRule, WalkStatus, _check_number
 from gaitcore.model.compass import CompassGait
 from gaitcore.terrain.profiles import Flat, Terrain
 from gaitcore.vhc.controller import ConstraintController
@@ -40,7 +40,7 @@ class BatchSimulation:
     """The result of :func:`simulate_batch` for N trajectories and up to K steps.
 
     Attributes:
-        status: (N,) :class:`~gaitcore.hybrid.simulate.Status` values (``str``), how each ended.
+        status: (N,) :class:`~gaitcore.hybrid.simulate.WalkStatus` values (``str``), how each ended.
         steps_taken: (N,) completed foot strikes.
         q_post, dq_post: (N, K, 2) relabelled post-impact states after each step, NaN
             beyond ``steps_taken``.
@@ -66,7 +66,7 @@ class BatchSimulation:
     @property
     def walking(self) -> np.ndarray:
         """(N,) the trajectories that completed every step."""
-        return self.status == Status.STEPS_DONE.value
+        return self.status == WalkStatus.STEPS_DONE.value
 
     @property
     def step_time(self) -> np.ndarray:

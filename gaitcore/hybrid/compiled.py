@@ -19,7 +19,9 @@ from gaitcore.model.compass import CompassGait
 from gaitcore.terrain.profiles import Blocks, Flat, Polyline, Slope, SteppingStones, Terrain
 
 _STATUS_ORDER = ("steps_done", "fell", "walked_backwards", "tripped", "forbidden_foothold",
-                 "invalid_impact", "time_limit", "integration_failed", "tripped")
+                 "invalid_impact", "time_limit", "integration_failed", "tripped", "stopped")
+#: ``on_step`` returned ``False``: set here, never by the kernel.
+STOPPED = len(_STATUS_ORDER) - 1
 _TERRAINS = (Flat, Slope, Blocks, SteppingStones, Polyline)
 
 
@@ -57,11 +59,15 @@ def run(model: CompassGait, q0: np.ndarray, dq0: np.ndarray, terrain: Terrain,
     if on_step is None:
         return kernel.walk(P, x, fx, fy, int(steps), float(t_max), float(rtol), float(atol),
                            dt)
-    hooks = [f for f in (getattr(controller, "on_step", None), on_step) if f is not None]
+    own = getattr(controller, "on_step", None)
     t, recs, samples = 0.0, [], []
+    code = kernel.STEPS_DONE
     for k in range(int(steps)):
-        for hook in hooks:
-            hook(k, t, x[:2].copy(), x[2:].copy())
+        if own is not None:
+            own(k, t, x[:2].copy(), x[2:].copy())
+        if on_step(k, t, x[:2].copy(), x[2:].copy()) is False:
+            code = STOPPED
+            break
         code, t, x, feet, rec, smp = kernel.walk(P, x, fx, fy, 1, float(t_max), float(rtol),
                                                  float(atol), dt, t, k)
         recs.append(rec)
@@ -69,8 +75,12 @@ def run(model: CompassGait, q0: np.ndarray, dq0: np.ndarray, terrain: Terrain,
         fx, fy = float(feet[0]), float(feet[1])
         if code != kernel.STEPS_DONE:
             break
+    if not samples:  # stopped before the first step: the start, as the kernel logs it
+        u0 = 0.0 if controller is None else float(controller(0.0, x[:2], x[2:]))
+        first = [[0.0, 0.0, fx, fy, u0, *x]] if sample_dt is None else []
+        samples.append(np.array(first).reshape(-1, kernel.N_SAMPLE_HEAD + x.size))
     rec = np.full((int(steps), kernel.N_RECORD), np.nan)
-    done = np.concatenate(recs)
+    done = np.concatenate(recs) if recs else rec[:0]
     rec[:done.shape[0]] = done
     return code, t, x, np.array([fx, fy]), rec, np.concatenate(samples)
 
@@ -80,12 +90,12 @@ def simulate_compiled(model: CompassGait, q0: np.ndarray, dq0: np.ndarray, terra
                       rule: GuardRule, rtol: float, atol: float, sample_dt: float | None,
                       on_step=None):
     """A :class:`~gaitcore.hybrid.simulate.Simulation` from the compiled kernel."""
-    from gaitcore.hybrid.simulate import Simulation, Status, StepRecord
+    from gaitcore.hybrid.simulate import Simulation, WalkStatus, StepRecord
 
     stepped = on_step is not None
     code, t, x, foot_final, rec, smp = run(model, q0, dq0, terrain, controller, steps,
                                            t_max, foot, rule, rtol, atol, sample_dt, on_step)
-    status = Status(_STATUS_ORDER[code])
+    status = WalkStatus(_STATUS_ORDER[code])
     records = []
     done = rec[~np.isnan(rec[:, 0])]
     if done.size:
@@ -99,7 +109,7 @@ def simulate_compiled(model: CompassGait, q0: np.ndarray, dq0: np.ndarray, terra
             dq_start=records[-1].dq_post if records else dq0,
             q_pre=r[5:7].copy(), dq_pre=r[7:9].copy(), q_post=r[9:11].copy(),
             dq_post=r[11:13].copy(), impulse=r[13:15].copy(), energy_lost=float(lost[k])))
-    k_last = len(records) if status is not Status.INVALID_IMPACT else len(records) - 1
+    k_last = len(records) if status is not WalkStatus.INVALID_IMPACT else len(records) - 1
     message = _message(model, terrain, rule, status, code == kernel.TRIPPED_INSIDE, k_last,
                        t, x, foot_final, t_max, steps, records)
     if not stepped and controller is not None and hasattr(controller, "on_step"):
@@ -116,18 +126,20 @@ def _message(model, terrain, rule, status, inside, k, t, x, foot, t_max, steps, 
     from gaitcore.hybrid import simulate as sim
 
     ends = SwingEvents(model, terrain, foot, rule)
-    if status is sim.Status.STEPS_DONE:
+    if status is sim.WalkStatus.STEPS_DONE:
         return f"completed {steps} steps"
-    if status is sim.Status.INTEGRATION_FAILED:
+    if status is sim.WalkStatus.STOPPED:
+        return f"stopped at the start of step {k}"
+    if status is sim.WalkStatus.INTEGRATION_FAILED:
         return f"step {k}: Required step size is less than spacing between numbers."
-    if status is sim.Status.TIME_LIMIT:
+    if status is sim.WalkStatus.TIME_LIMIT:
         return f"reached t_max = {t_max} s during step {k}"
-    if status is sim.Status.FELL:
+    if status is sim.WalkStatus.FELL:
         return sim._fall_message(model, ends, x, k, rule)
-    if status is sim.Status.WALKED_BACKWARDS:
+    if status is sim.WalkStatus.WALKED_BACKWARDS:
         return (f"step {k}: the stance leg stopped at q1 = {x[0]:.4f} rad and began "
                 "to rotate backwards; the walker had too little energy to vault over")
-    if status is sim.Status.INVALID_IMPACT:
+    if status is sim.WalkStatus.INVALID_IMPACT:
         fx = float(records[-1].foothold[0])
         hit = impact_map(model, x[:2], x[2:], normal=terrain.normal(fx),
                          trailing_normal=terrain.normal(foot[0]))

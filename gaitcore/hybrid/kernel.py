@@ -54,7 +54,7 @@ from gaitcore.hybrid.terrain_kernel import contact_height, landable, normal
 
 refresh()
 
-#: Statuses, in :class:`~gaitcore.hybrid.simulate.Status` order.
+#: Statuses, in :class:`~gaitcore.hybrid.simulate.WalkStatus` order.
 STEPS_DONE, FELL, WALKED_BACKWARDS, TRIPPED, FORBIDDEN_FOOTHOLD, INVALID_IMPACT, \
     TIME_LIMIT, INTEGRATION_FAILED = range(8)
 #: ``tripped`` by the swing foot inside terrain before the strike (see ``scuff``).

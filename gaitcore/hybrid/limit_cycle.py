@@ -15,7 +15,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from gaitcore.hybrid.simulate import Controller, GuardRule, Status, simulate
+from gaitcore.hybrid.simulate import Controller, GuardRule, WalkStatus, simulate
 from gaitcore.model.compass import CompassGait, to_drake
 from gaitcore.terrain.profiles import Flat, Slope, Terrain
 
@@ -90,7 +90,7 @@ class ReturnMap:
                            atol=self.atol, sample_dt=None, on_step=self.on_step)
         except ValueError as exc:  # the iterate left the walker's configuration space
             raise _StepFailedError(str(exc)) from exc
-        if sim.status is not Status.STEPS_DONE:
+        if sim.status is not WalkStatus.STEPS_DONE:
             raise _StepFailedError(sim.message)
         return sim
 

@@ -18,7 +18,7 @@ control, events and display grid; a test holds them together to 1e-8):
 
 ``engine="auto"`` (the default) takes the compiled engine whenever it can run the walk.
 
-Every way a run can end is a :class:`Status` with a message, never an exception: bad
+Every way a run can end is a :class:`WalkStatus` with a message, never an exception: bad
 *input* raises ``ValueError``, a walker that falls is a result.
 """
 
@@ -52,7 +52,7 @@ MAX_STEPS = 10_000
 MAX_TIME = 3_600.0
 
 
-class Status(enum.StrEnum):
+class WalkStatus(enum.StrEnum):
     """How a simulation ended."""
 
     STEPS_DONE = "steps_done"
@@ -63,6 +63,8 @@ class Status(enum.StrEnum):
     INVALID_IMPACT = "invalid_impact"
     TIME_LIMIT = "time_limit"
     INTEGRATION_FAILED = "integration_failed"
+    #: ``on_step`` returned ``False`` (e.g. the user cancelled): what was walked is kept.
+    STOPPED = "stopped"
 
 
 @dataclass(frozen=True, eq=False)
@@ -111,7 +113,7 @@ class Simulation:
     completed step), ``stance_foot_final`` its stance foot.
     """
 
-    status: Status
+    status: WalkStatus
     message: str
     steps: tuple[StepRecord, ...]
     t: np.ndarray
@@ -128,7 +130,7 @@ class Simulation:
 
     @property
     def ok(self) -> bool:
-        return self.status is Status.STEPS_DONE
+        return self.status is WalkStatus.STEPS_DONE
 
 
 def _check_number(name: str, value: object, low: float, high: float,
@@ -162,7 +164,7 @@ def simulate(model: CompassGait, q0: np.ndarray, dq0: np.ndarray, *,
              rule: GuardRule = GuardRule(), rtol: float = 1e-10, atol: float = 1e-12,
              sample_dt: float | None = 0.01, method: str = "DOP853",
              engine: str = "auto",
-             on_step: Callable[[int, float, np.ndarray, np.ndarray], None] | None = None,
+             on_step: Callable[[int, float, np.ndarray, np.ndarray], bool | None] | None = None,
              ) -> Simulation:
     """Walk from ``(q0, dq0)`` (seed coordinates) for up to ``steps`` foot strikes.
 
@@ -183,7 +185,8 @@ def simulate(model: CompassGait, q0: np.ndarray, dq0: np.ndarray, *,
             method it cannot run raises ``ValueError``.
         on_step: ``on_step(index, t, q, dq)`` at the start of every step, after the
             controller's own (e.g. to report progress); the compiled engine then walks
-            one step per kernel call, with the same results.
+            one step per kernel call, with the same results. Returning ``False`` ends
+            the walk there with status ``stopped``, keeping everything walked so far.
     """
     q0, dq0 = _check_state(model, q0, dq0)
     terrain = Flat() if terrain is None else terrain
@@ -213,34 +216,35 @@ def simulate(model: CompassGait, q0: np.ndarray, dq0: np.ndarray, *,
     t, q, dq = 0.0, q0, dq0
     if sample_dt is None:
         log.add(np.array([t]), np.concatenate([q, dq])[:, None], 0, foot)
-    status, message = Status.STEPS_DONE, f"completed {steps} steps"
+    status, message = WalkStatus.STEPS_DONE, f"completed {steps} steps"
     for k in range(steps):
         if hasattr(controller, "on_step"):
             controller.on_step(k, t, q, dq)
-        if on_step is not None:
-            on_step(k, t, q, dq)
+        if on_step is not None and on_step(k, t, q, dq) is False:
+            status, message = WalkStatus.STOPPED, f"stopped at the start of step {k}"
+            break
         ends = SwingEvents(model, terrain, foot, rule)
         end = integrate_swing(rhs, t, t_max, np.concatenate([q, dq]), ends,
                               dict(method=method, rtol=rtol, atol=atol), sample_dt,
                               lambda ts, ys, k=k, foot=foot: log.add(ts, ys, k, foot))
         if end.which == FAILED:
-            status, message = Status.INTEGRATION_FAILED, f"step {k}: {end.message}"
+            status, message = WalkStatus.INTEGRATION_FAILED, f"step {k}: {end.message}"
             break
         t, x = end.t, end.x
         q, dq = x[:2], x[2:]
         if end.which == TIME_LIMIT:
-            status, message = Status.TIME_LIMIT, f"reached t_max = {t_max} s during step {k}"
+            status, message = WalkStatus.TIME_LIMIT, f"reached t_max = {t_max} s during step {k}"
             break
         which = end.which
         log.add(np.array([t]), x[:, None], k, foot)
         if which == FALL:
-            status, message = Status.FELL, _fall_message(model, ends, x, k, rule)
+            status, message = WalkStatus.FELL, _fall_message(model, ends, x, k, rule)
             break
         if which == SCUFF:
-            status, message = Status.TRIPPED, _scuff_message(ends, x, k)
+            status, message = WalkStatus.TRIPPED, _scuff_message(ends, x, k)
             break
         if which == BACKWARDS:
-            status = Status.WALKED_BACKWARDS
+            status = WalkStatus.WALKED_BACKWARDS
             message = (f"step {k}: the stance leg stopped at q1 = {x[0]:.4f} rad and began "
                        "to rotate backwards; the walker had too little energy to vault over")
             break
@@ -260,7 +264,7 @@ def simulate(model: CompassGait, q0: np.ndarray, dq0: np.ndarray, *,
             q_pre=q, dq_pre=dq, q_post=hit.q, dq_post=hit.dq, impulse=hit.impulse,
             energy_lost=hit.kinetic_energy_lost))
         if not hit.valid:
-            status, message = Status.INVALID_IMPACT, f"step {k} at x = {fx:.4f} m: {hit.message}"
+            status, message = WalkStatus.INVALID_IMPACT, f"step {k} at x = {fx:.4f} m: {hit.message}"
             break
         q, dq, foot = hit.q, hit.dq, new_foot
         log.add(np.array([t]), np.concatenate([q, dq])[:, None], k + 1, foot)
@@ -310,19 +314,19 @@ def _right_hand_side(model: CompassGait, controller: Controller | None):
     return rhs
 
 
-def _classify_landing(ends: SwingEvents, x: np.ndarray, k: int) -> tuple[Status, str] | None:
+def _classify_landing(ends: SwingEvents, x: np.ndarray, k: int) -> tuple[WalkStatus, str] | None:
     """None for a foot strike on a landable surface, else why the step failed."""
     fx, _fy = ends.swing_foot(x)
     gap = ends.clearance(x)
     if abs(gap) > 1e-7 * ends.l:
         near = ends.terrain.risers()
         if near.size and np.min(np.abs(near - fx)) < 1e-6 * ends.l:
-            return Status.TRIPPED, (f"step {k}: the swing foot struck the riser of a step at "
+            return WalkStatus.TRIPPED, (f"step {k}: the swing foot struck the riser of a step at "
                                     f"x = {fx:.4f} m, {-gap:.4f} m below its top")
-        return Status.TRIPPED, (f"step {k}: the swing foot was {-gap:.4f} m below the terrain "
+        return WalkStatus.TRIPPED, (f"step {k}: the swing foot was {-gap:.4f} m below the terrain "
                                 "when it moved ahead of the stance foot (scuffed)")
     if not bool(ends.terrain.landable(fx)):
-        return Status.FORBIDDEN_FOOTHOLD, (f"step {k}: the swing foot came down at "
+        return WalkStatus.FORBIDDEN_FOOTHOLD, (f"step {k}: the swing foot came down at "
                                            f"x = {fx:.4f} m, where no foot may land")
     return None
 
@@ -358,8 +362,11 @@ class _Log:
             self.step.append(np.full(t.size, k))
             self.foot.append(np.broadcast_to(foot, (t.size, 2)))
 
-    def result(self, status: Status, message: str, records: tuple[StepRecord, ...],
+    def result(self, status: WalkStatus, message: str, records: tuple[StepRecord, ...],
                q: np.ndarray, dq: np.ndarray, foot: np.ndarray, t: float) -> Simulation:
+        if not self.t:  # stopped before the first sample
+            self.t, self.x, self.u = [np.zeros(0)], [np.zeros((0, 4))], [np.zeros(0)]
+            self.step, self.foot = [np.zeros(0, int)], [np.zeros((0, 2))]
         ts = np.concatenate(self.t)
         xs = np.concatenate(self.x)
         feet = np.concatenate(self.foot)
@@ -372,4 +379,4 @@ class _Log:
                           stance_foot_final=foot, t_final=t)
 
 
-__all__ = ["Controller", "GuardRule", "Simulation", "Status", "StepRecord", "simulate"]
+__all__ = ["Controller", "GuardRule", "Simulation", "WalkStatus", "StepRecord", "simulate"]

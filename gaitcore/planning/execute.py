@@ -20,7 +20,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from gaitcore.hybrid.impact import relabel
-from gaitcore.hybrid.simulate import Simulation, Status, simulate
+from gaitcore.hybrid.simulate import Simulation, WalkStatus, simulate
 from gaitcore.planning.library import PrimitiveLibrary
 from gaitcore.planning.search import FootholdRules, Goal, Plan, Start, plan
 from gaitcore.terrain.profiles import Blocks, SteppingStones, Terrain
@@ -157,7 +157,7 @@ def execute(library: PrimitiveLibrary, terrain: Terrain, start: Start, goal: Goa
             break
         sim = _walk(library, world, p, q, dq, x, kp, kd, rtol, atol, sample_dt)
         sims.append(sim)
-        if sim.status is not Status.STEPS_DONE:
+        if sim.status is not WalkStatus.STEPS_DONE:
             status = ExecutionStatus.WALK_FAILED
             message = f"step {k} at x = {x:.3f} m: the simulated walker failed: {sim.message}"
             break
@@ -214,8 +214,8 @@ def _join(sims: list[Simulation], status: ExecutionStatus, message: str, q: np.n
         empty = np.empty((0, 2))
         parts = [(np.empty(0), empty, empty, np.empty(0), np.empty(0), np.empty(0, int), empty)]
     t, qs, dqs, u, e, step, feet = (np.concatenate(c) for c in zip(*parts, strict=True))
-    sim_status = Status.STEPS_DONE if status is ExecutionStatus.SUCCESS else (
-        sims[-1].status if sims else Status.STEPS_DONE)
+    sim_status = WalkStatus.STEPS_DONE if status is ExecutionStatus.SUCCESS else (
+        sims[-1].status if sims else WalkStatus.STEPS_DONE)
     foot = sims[-1].stance_foot_final if sims else np.zeros(2)
     return Simulation(status=sim_status, message=message, steps=tuple(records), t=t, q=qs,
                       dq=dqs, torque=u, energy=e, step=step, stance_foot=feet, q_final=q,

@@ -17,7 +17,7 @@ from gaitcore import (
     BifurcationDiagram,
     CompassGait,
     PeriodDoubling,
-    Status,
+    WalkStatus,
     SweepResult,
     SweepStatus,
 )
@@ -44,7 +44,7 @@ def bifurcation_output(diagram: BifurcationDiagram, doubling: PeriodDoubling | N
                        result_id: str) -> Output:
     """The diagram's JSON; CSV one row per slope and distinct value ``k`` (the k-th
     smallest period and the k-th smallest angle, NaN past the shorter list)."""
-    walked = diagram.status == Status.STEPS_DONE.value
+    walked = diagram.status == WalkStatus.STEPS_DONE.value
     counts = np.bincount(np.minimum(diagram.branches, 3), minlength=4)
     message = (f"walked {diagram.slopes.size} slopes: period 1 at {counts[1]}, period 2 at "
                f"{counts[2]}, more branches at {counts[3]}; the walker failed at "
@@ -117,7 +117,7 @@ def basin_output(basin: Basin, offsets1: np.ndarray, offsets2: np.ndarray, model
     table = np.column_stack([
         i.ravel(), j.ravel(), offsets1[i.ravel()], offsets2[j.ravel()], basin.dq1[i.ravel()],
         basin.dq2[j.ravel()], basin.converged[rows].ravel(),
-        (basin.status == Status.STEPS_DONE.value)[rows].ravel(),
+        (basin.status == WalkStatus.STEPS_DONE.value)[rows].ravel(),
         basin.steps_taken[rows].ravel(), basin.distance[rows].ravel()]).astype(float)
     return Output("basin", body.__pydantic_serializer__.to_json(body), BASIN_COLUMNS, table,
                   {"status": status, "message": message, "partial": walked is not None})

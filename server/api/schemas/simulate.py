@@ -7,7 +7,7 @@ from typing import Any, Literal
 
 from pydantic import BaseModel, Field, model_validator
 
-from gaitcore import GuardRule, Status
+from gaitcore import GuardRule, WalkStatus
 from gaitcore.hybrid.simulate import MAX_TIME
 from server.api.schemas.common import Coordinate, ModelParameters, ModelSpec, Pair, Request, State
 from server.api.schemas.controller import ControllerSpec, PassiveController
@@ -19,7 +19,7 @@ SYNC_MAX_STEPS = 100
 MAX_SAMPLES = 100_000
 DEFAULT_SAMPLE_DT = 0.01
 
-StatusName = Literal[tuple(s.value for s in Status)]  # type: ignore[valid-type]
+StatusName = Literal[tuple(s.value for s in WalkStatus)]  # type: ignore[valid-type]
 
 
 class GuardRuleSpec(Request):

@@ -22,7 +22,7 @@ from gaitcore import (
     JointPD,
     Polyline,
     Slope,
-    Status,
+    WalkStatus,
     SteppingStones,
     from_drake,
     hzd_gait,
@@ -120,7 +120,7 @@ def test_time_limits_and_long_swings_agree():
     """A time limit inside a step, and a swing split into 10 s chunks (a slow walker on a
     flat polyline that never strikes), end alike."""
     a, b = _both(PRESETS["goswami"], *CYCLE, terrain=Slope(0.0525), steps=3, t_max=1.1)
-    assert a.status is Status.TIME_LIMIT
+    assert a.status is WalkStatus.TIME_LIMIT
     _assert_agree(a, b)
     ground = Polyline([-5.0, 0.0, 5.0], [0.05, 0.0, 0.05])
     a, b = _both(PRESETS["seed"], [1.2, -0.9], [0.0, 0.0], terrain=ground, steps=1,
@@ -171,7 +171,7 @@ def test_huge_velocities_end_with_a_status(q, dq):
     """Finite but absurd starts end as a result on both engines, never a crash."""
     for engine in ("compiled", "scipy"):
         sim = simulate(PRESETS["goswami"], q, dq, steps=2, engine=engine)
-        assert isinstance(sim.status, Status) and sim.message
+        assert isinstance(sim.status, WalkStatus) and sim.message
 
 
 def test_the_kernel_survives_nan_and_inf():
@@ -233,7 +233,7 @@ TOUCHING = [("goswami", [-0.28034341240306343, 0.25702099669128897, 1.4635881829
 def test_a_zero_min_step_length_ends_with_a_status(preset, drake, engine):
     sim = simulate(PRESETS[preset], *from_drake(drake), terrain=Slope(0.0525), steps=2,
                    rule=GuardRule(min_step_length=0.0), sample_dt=None, engine=engine)
-    assert isinstance(sim.status, Status) and sim.message
+    assert isinstance(sim.status, WalkStatus) and sim.message
 
 
 @pytest.mark.parametrize("engine", ["scipy", "compiled"])
@@ -247,7 +247,7 @@ def test_the_swing_foot_trips_in_the_block_behind_on_descending_stairs(engine):
     terrain = Blocks([-10.0, -0.2, 10.0], [float(trail[1]), 0.0])
     checked = simulate(model, *CYCLE, terrain=terrain, steps=1, engine=engine,
                        rule=GuardRule(check_swing_path=True))
-    assert checked.status is Status.TRIPPED and "behind the stance foot" in checked.message
+    assert checked.status is WalkStatus.TRIPPED and "behind the stance foot" in checked.message
     assert math.isclose(checked.t_final, 0.14899497, abs_tol=1e-6)
     foot = model.points(checked.q_final)["swing_foot"]
     assert -0.2 > foot[0] > float(trail[0])  # still over the upper step
@@ -285,3 +285,35 @@ def test_an_on_step_hook_changes_nothing_but_is_called_every_step(sample_dt):
     np.testing.assert_allclose(calls["compiled"], calls["scipy"], rtol=0, atol=1e-8)
     _assert_agree(pieces, runs["scipy"], u_scale=10.0 * gait.controller().kp,
                   kinks=(gait.constraint.theta0, gait.constraint.thetaf))
+
+
+@pytest.mark.parametrize("stop_at", [0, 3])
+@pytest.mark.parametrize("sample_dt", [None, 0.01])
+def test_an_on_step_hook_that_returns_false_stops_the_walk_and_keeps_it(stop_at, sample_dt):
+    """``on_step`` returning ``False`` ends the walk with status ``stopped`` before that
+    step: both engines keep exactly the steps walked until then, equal to a walk of that
+    many steps, and the final state is the start of the refused step."""
+    gait = hzd_gait("flat")
+    q0, dq0 = gait.initial_state()
+    runs = {}
+    for engine in ("compiled", "scipy"):
+        runs[engine] = simulate(gait.model, q0, dq0, steps=6, controller=gait.controller(),
+                                sample_dt=sample_dt, engine=engine,
+                                on_step=lambda k, t, q, dq: k < stop_at)
+    for engine, sim in runs.items():
+        assert sim.status is WalkStatus.STOPPED, engine
+        assert sim.message == f"stopped at the start of step {stop_at}"
+        assert len(sim.steps) == stop_at
+        if stop_at:
+            short = simulate(gait.model, q0, dq0, steps=stop_at, sample_dt=sample_dt,
+                             controller=gait.controller(), engine=engine)
+            assert short.ok
+            np.testing.assert_array_equal(sim.q, short.q)
+            np.testing.assert_array_equal(sim.q_final, short.q_final)
+        else:
+            np.testing.assert_array_equal(sim.q_final, q0)
+            assert sim.t.size == (1 if sample_dt is None else 0)
+    u = 10.0 * gait.controller().kp
+    if stop_at:
+        _assert_agree(runs["compiled"], runs["scipy"], u_scale=u,
+                      kinks=(gait.constraint.theta0, gait.constraint.thetaf))

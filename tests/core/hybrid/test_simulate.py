@@ -12,7 +12,7 @@ from gaitcore import (
     Flat,
     GuardRule,
     Slope,
-    Status,
+    WalkStatus,
     SteppingStones,
     from_drake,
     simulate,
@@ -87,22 +87,22 @@ def test_mid_stance_scuffing_is_not_an_impact():
 
 def test_the_swing_foot_trips_on_a_high_riser():
     sim = simulate(MODEL, *CYCLE, terrain=Blocks([-10.0, 0.3, 10.0], [0.0, 0.05]), steps=2)
-    assert sim.status is Status.TRIPPED and "riser" in sim.message and not sim.steps
+    assert sim.status is WalkStatus.TRIPPED and "riser" in sim.message and not sim.steps
 
 
 def test_landing_in_a_gap_is_a_forbidden_foothold():
     stones = SteppingStones([-1.0, 0.6], [0.45, 2.0], [0.0, 0.0])
     sim = simulate(MODEL, *CYCLE, terrain=stones, steps=2)
-    assert sim.status is Status.FORBIDDEN_FOOTHOLD, sim.message
+    assert sim.status is WalkStatus.FORBIDDEN_FOOTHOLD, sim.message
     assert "no foot may land" in sim.message
     wide = SteppingStones([-1.0, 0.5], [0.1, 2.0], [0.0, 0.0])
     assert simulate(MODEL, *CYCLE, terrain=wide, steps=1).ok
 
 
 @pytest.mark.parametrize("state,status,words", [
-    ([0.2, 0.4, 2.0, 4.0], Status.FELL, "fell"),
-    ([-0.2, 0.3, 0.3, 0.3], Status.WALKED_BACKWARDS, "rotate backwards"),
-    ([0.1, 0.3, 0.5, 5.0], Status.TRIPPED, "scuffed"),
+    ([0.2, 0.4, 2.0, 4.0], WalkStatus.FELL, "fell"),
+    ([-0.2, 0.3, 0.3, 0.3], WalkStatus.WALKED_BACKWARDS, "rotate backwards"),
+    ([0.1, 0.3, 0.5, 5.0], WalkStatus.TRIPPED, "scuffed"),
 ])
 def test_every_failure_has_a_status_and_a_message(state, status, words):
     sim = simulate(MODEL, *from_drake(state), terrain=Flat(), steps=5)
@@ -111,7 +111,7 @@ def test_every_failure_has_a_status_and_a_message(state, status, words):
 
 def test_time_limit_stops_mid_step():
     sim = simulate(MODEL, *CYCLE, terrain=Slope(0.0525), steps=5, t_max=1.0)
-    assert sim.status is Status.TIME_LIMIT and len(sim.steps) == 1
+    assert sim.status is WalkStatus.TIME_LIMIT and len(sim.steps) == 1
     assert abs(sim.t_final - 1.0) < 1e-12 and sim.t[-1] <= 1.0
 
 
