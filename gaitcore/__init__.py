@@ -19,7 +19,7 @@ from gaitcore.hybrid.batch import BatchSimulation, simulate_batch
 from gaitcore.hybrid.controllers import JointPD
 from gaitcore.hybrid.impact import Impact, impact_map, impact_matrix, relabel
 from gaitcore.hybrid.limit_cycle import CycleStatus, LimitCycle, find_limit_cycle
-from gaitcore.hybrid.simulate import GuardRule, Simulation, WalkStatus, StepRecord, simulate
+from gaitcore.hybrid.simulate import GuardRule, Simulation, StepRecord, WalkStatus, simulate
 from gaitcore.hybrid.warmup import warm_up
 from gaitcore.model.compass import B, CompassGait, from_drake, seed_to_world, to_drake
 from gaitcore.model.presets import WALKERS, walker_preset
@@ -152,7 +152,6 @@ __all__ = [
     "SingularConstraintError",
     "Slope",
     "Start",
-    "WalkStatus",
     "StepMap",
     "StepPrediction",
     "StepRecord",
@@ -162,6 +161,7 @@ __all__ = [
     "Terrain",
     "ViabilityMap",
     "VirtualConstraint",
+    "WalkStatus",
     "Walker",
     "ZeroDynamics",
     "admissible_interval",

@@ -90,7 +90,7 @@ def simulate_compiled(model: CompassGait, q0: np.ndarray, dq0: np.ndarray, terra
                       rule: GuardRule, rtol: float, atol: float, sample_dt: float | None,
                       on_step=None):
     """A :class:`~gaitcore.hybrid.simulate.Simulation` from the compiled kernel."""
-    from gaitcore.hybrid.simulate import Simulation, WalkStatus, StepRecord
+    from gaitcore.hybrid.simulate import Simulation, StepRecord, WalkStatus
 
     stepped = on_step is not None
     code, t, x, foot_final, rec, smp = run(model, q0, dq0, terrain, controller, steps,

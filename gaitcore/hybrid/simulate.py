@@ -379,4 +379,4 @@ class _Log:
                           stance_foot_final=foot, t_final=t)
 
 
-__all__ = ["Controller", "GuardRule", "Simulation", "WalkStatus", "StepRecord", "simulate"]
+__all__ = ["Controller", "GuardRule", "Simulation", "StepRecord", "WalkStatus", "simulate"]

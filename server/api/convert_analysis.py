@@ -17,9 +17,9 @@ from gaitcore import (
     BifurcationDiagram,
     CompassGait,
     PeriodDoubling,
-    WalkStatus,
     SweepResult,
     SweepStatus,
+    WalkStatus,
 )
 from server.api.convert import Output
 from server.api.schemas.analysis import BasinResult, BifurcationResult, ShapeSweepResult

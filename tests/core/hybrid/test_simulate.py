@@ -12,8 +12,8 @@ from gaitcore import (
     Flat,
     GuardRule,
     Slope,
-    WalkStatus,
     SteppingStones,
+    WalkStatus,
     from_drake,
     simulate,
 )
