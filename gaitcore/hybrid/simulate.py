@@ -264,7 +264,8 @@ def simulate(model: CompassGait, q0: np.ndarray, dq0: np.ndarray, *,
             q_pre=q, dq_pre=dq, q_post=hit.q, dq_post=hit.dq, impulse=hit.impulse,
             energy_lost=hit.kinetic_energy_lost))
         if not hit.valid:
-            status, message = WalkStatus.INVALID_IMPACT, f"step {k} at x = {fx:.4f} m: {hit.message}"
+            status = WalkStatus.INVALID_IMPACT
+            message = f"step {k} at x = {fx:.4f} m: {hit.message}"
             break
         q, dq, foot = hit.q, hit.dq, new_foot
         log.add(np.array([t]), np.concatenate([q, dq])[:, None], k + 1, foot)
