@@ -16,6 +16,7 @@ import math
 from dataclasses import asdict, dataclass
 
 import numpy as np
+import numpy.typing as npt
 
 #: Actuation matrix of (1.9): the hip torque acts on q2 only.
 B = np.array([0.0, 1.0])
@@ -207,7 +208,8 @@ class CompassGait:
         return self.kinetic_energy(q, dq) + self.potential_energy(q, stance_foot_height)
 
     # -- kinematics -------------------------------------------------------------------
-    def points(self, q: np.ndarray, stance_foot: np.ndarray = (0.0, 0.0)) -> dict[str, np.ndarray]:
+    def points(self, q: np.ndarray, stance_foot: npt.ArrayLike = (0.0, 0.0)
+               ) -> dict[str, np.ndarray]:
         """World positions of the stance foot, hip, swing foot and the two leg COMs.
 
         Args:
@@ -257,8 +259,8 @@ class CompassGait:
         return {k: np.einsum("...ij,...j->...i", jac, dq) for k, jac in self.jacobians(q).items()}
 
     def angular_momentum(self, q: np.ndarray, dq: np.ndarray, about: np.ndarray,
-                         stance_foot: np.ndarray = (0.0, 0.0),
-                         stance_foot_velocity: np.ndarray = (0.0, 0.0),
+                         stance_foot: npt.ArrayLike = (0.0, 0.0),
+                         stance_foot_velocity: npt.ArrayLike = (0.0, 0.0),
                          bodies: tuple[str, ...] = ("stance_leg", "hip", "swing_leg"),
                          ) -> np.ndarray:
         """Angular momentum about the world point ``about`` [kg·m²/s], world z (out of page).

@@ -58,12 +58,12 @@ def to_urdf(walker: Walker) -> str:
 def _walker_element(walker: Walker, pivot: str) -> list[str]:
     out = [f"  <walker name={quoteattr(walker.name)} gravity=\"{_f(walker.gravity)}\" "
            f"pivot={quoteattr(pivot)}>"]
-    for name, (link, x, y) in walker.points.items():
+    for name, (index, x, y) in walker.points.items():
         if name == "stance_foot":
             continue
         out.append(f"    <point name={quoteattr(name)} link="
-                   f"{quoteattr(walker.links[link].name)} xyz=\"{_xyz(x, y)}\"/>")
-    if walker.mirror is not None:
+                   f"{quoteattr(walker.links[index].name)} xyz=\"{_xyz(x, y)}\"/>")
+    if walker.mirror is not None and walker.mirror_offset is not None:  # set together
         for i, link in enumerate(walker.links):
             out.append(f"    <mirror link={quoteattr(link.name)} image="
                        f"{quoteattr(walker.links[walker.mirror[i]].name)} "

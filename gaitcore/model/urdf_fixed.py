@@ -10,11 +10,16 @@ frame. After :func:`fold_fixed_joints` every joint of the robot moves.
 from __future__ import annotations
 
 import dataclasses
+from typing import TYPE_CHECKING
 
 import numpy as np
 
+if TYPE_CHECKING:  # imported where used, at run time
+    import yourdfpy
 
-def fold_fixed_joints(robot) -> tuple[object, dict[str, tuple[str, np.ndarray]]]:
+
+def fold_fixed_joints(robot: yourdfpy.Robot
+                      ) -> tuple[yourdfpy.Robot, dict[str, tuple[str, np.ndarray]]]:
     """The robot without fixed joints, and ``link → (body it is welded into, 4×4 pose)``.
 
     The pose maps the welded link's coordinates into the body's frame; a link that is its

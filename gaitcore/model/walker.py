@@ -21,6 +21,7 @@ from dataclasses import dataclass, field
 from typing import NamedTuple
 
 import numpy as np
+import numpy.typing as npt
 
 from gaitcore.model import rigid_body as rb
 from gaitcore.model.compass import CompassGait, seed_to_world
@@ -215,7 +216,7 @@ class Walker:
 
     # -- kinematics (world frame) -------------------------------------------------------
     def points_world(self, q: np.ndarray, names: tuple[str, ...],
-                     stance_foot: np.ndarray = (0.0, 0.0)) -> np.ndarray:
+                     stance_foot: npt.ArrayLike = (0.0, 0.0)) -> np.ndarray:
         """World positions of named points, shape ``(..., len(names), 2)``."""
         link, local = self._point_arrays(names)
         r = rb.points(self._parent, self._geom, self._q(q), link, local)
@@ -227,7 +228,7 @@ class Walker:
         jac = rb.jacobians(self._parent, self._geom, self._q(q), link, local)
         return jac * np.array([-1.0, 1.0])[:, None]
 
-    def points_of(self, q: np.ndarray, stance_foot: np.ndarray = (0.0, 0.0)
+    def points_of(self, q: np.ndarray, stance_foot: npt.ArrayLike = (0.0, 0.0)
                   ) -> dict[str, np.ndarray]:
         """Every named point's world position, name → ``(..., 2)``."""
         names = tuple(self.points)
@@ -245,7 +246,7 @@ class Walker:
         dq = self._q(dq)
         return {k: np.einsum("...ij,...j->...i", j, dq) for k, j in self.jacobians(q).items()}
 
-    def com(self, q: np.ndarray, stance_foot: np.ndarray = (0.0, 0.0)) -> np.ndarray:
+    def com(self, q: np.ndarray, stance_foot: npt.ArrayLike = (0.0, 0.0)) -> np.ndarray:
         """World position of the whole walker's centre of mass, ``(..., 2)``."""
         r = rb.points(self._parent, self._geom, self._q(q), np.arange(self.n),
                       self._geom[:, [CX, CY]])
@@ -278,8 +279,8 @@ class Walker:
         return self.kinetic_energy(q, dq) + self.potential_energy(q, stance_foot_height)
 
     def angular_momentum(self, q: np.ndarray, dq: np.ndarray, about: np.ndarray,
-                         stance_foot: np.ndarray = (0.0, 0.0),
-                         stance_foot_velocity: np.ndarray = (0.0, 0.0),
+                         stance_foot: npt.ArrayLike = (0.0, 0.0),
+                         stance_foot_velocity: npt.ArrayLike = (0.0, 0.0),
                          links: tuple[int, ...] | None = None) -> np.ndarray:
         """Angular momentum about the world point ``about`` [kg·m²/s], world z (out of page).
 

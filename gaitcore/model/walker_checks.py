@@ -8,10 +8,14 @@ from __future__ import annotations
 
 import math
 from collections.abc import Mapping
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from gaitcore.model.kernels import K
+
+if TYPE_CHECKING:  # walker.py imports this module; the checks take its Link
+    from gaitcore.model.walker import Link
 
 _MAX_LINKS = 64
 
@@ -57,7 +61,7 @@ def check_links(links: object) -> tuple[np.ndarray, np.ndarray]:
     return parent, geom
 
 
-def _check_parent(i: int, link: object) -> int:
+def _check_parent(i: int, link: Link) -> int:
     p = link.parent
     if isinstance(p, bool) or not isinstance(p, (int, np.integer)):
         raise ValueError(f"links[{i}].parent must be an integer, got {p!r}")
@@ -69,7 +73,7 @@ def _check_parent(i: int, link: object) -> int:
     return int(p)
 
 
-def _check_geometry(where: str, link: object) -> np.ndarray:
+def _check_geometry(where: str, link: Link) -> np.ndarray:
     jx, jy = _pair(f"{where}.joint", link.joint)
     cx, cy = _pair(f"{where}.com", link.com)
     row = [jx, jy, _number(f"{where}.joint_offset", link.joint_offset), cx, cy]
