@@ -8,6 +8,7 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+import numpy.typing as npt
 from scipy.optimize import brentq
 
 from gaitcore.analysis.sweep import Progress
@@ -40,7 +41,7 @@ class BifurcationDiagram:
     tol: float
 
 
-def distinct(values: np.ndarray, tol: float) -> np.ndarray:
+def distinct(values: npt.ArrayLike, tol: float) -> np.ndarray:
     """Sorted cluster means of ``values``, a new cluster wherever a gap exceeds ``tol``."""
     v = np.sort(np.asarray(values, dtype=float))
     if v.size == 0:

@@ -30,6 +30,7 @@ from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
+import numpy.typing as npt
 
 Progress = Callable[[int, int], None]
 Cancel = threading.Event | Callable[[], bool]
@@ -85,7 +86,7 @@ class SweepResult:
         return next(iter(self.values.values()))
 
 
-def expand_grid(grid: Mapping[str, Sequence[float]] | Sequence[Mapping[str, Any]]
+def expand_grid(grid: Mapping[str, npt.ArrayLike] | Sequence[Mapping[str, Any]]
                 ) -> tuple[tuple[str, ...], dict[str, np.ndarray] | None, list[dict], tuple]:
     """``(names, axes, cases, shape)`` of a grid (see the module docstring)."""
     if isinstance(grid, Mapping):
@@ -139,7 +140,7 @@ def _cancelled(cancel: Cancel | None) -> bool:
 
 
 def sweep(fn: Callable[..., Any],
-          grid: Mapping[str, Sequence[float]] | Sequence[Mapping[str, Any]], *,
+          grid: Mapping[str, npt.ArrayLike] | Sequence[Mapping[str, Any]], *,
           executor: cf.Executor | None = None, workers: int | None = None,
           retries: int = 1, progress: Progress | None = None, cancel: Cancel | None = None,
           chunksize: int | None = None) -> SweepResult:

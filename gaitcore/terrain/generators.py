@@ -8,6 +8,7 @@ run-up of ``run_up`` metres before x = 0 ends, so a walker started at x = 0 has 
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from typing import Any
 
 import numpy as np
@@ -158,7 +159,7 @@ def _seed(seed: Any) -> int:
     return int(seed)
 
 
-GENERATORS = {
+GENERATORS: dict[str, Callable[..., Terrain]] = {
     "flat": Flat,
     "slope": Slope,
     "random_blocks": random_blocks,

@@ -15,6 +15,7 @@ from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
+import numpy.typing as npt
 
 from gaitcore.validation import finite as _finite
 
@@ -44,18 +45,18 @@ class Terrain(abc.ABC):
     kind: str = "terrain"
 
     @abc.abstractmethod
-    def height(self, x: np.ndarray) -> np.ndarray:
+    def height(self, x: npt.ArrayLike) -> np.ndarray:
         """Surface height ``h(x)`` [m]."""
 
     @abc.abstractmethod
-    def slope(self, x: np.ndarray) -> np.ndarray:
+    def slope(self, x: npt.ArrayLike) -> np.ndarray:
         """``dh/dx`` (zero on the flat tops of blocks and stones)."""
 
-    def landable(self, x: np.ndarray) -> np.ndarray:
+    def landable(self, x: npt.ArrayLike) -> np.ndarray:
         """True where a foot may land (everywhere but the gaps between stepping stones)."""
         return np.ones(np.shape(x), dtype=bool)
 
-    def contact_height(self, x: np.ndarray) -> np.ndarray:
+    def contact_height(self, x: npt.ArrayLike) -> np.ndarray:
         """Height at which a descending foot over ``x`` is taken to touch down.
 
         The surface itself, except over a gap between stepping stones, where it is the
@@ -64,7 +65,7 @@ class Terrain(abc.ABC):
         """
         return self.height(x)
 
-    def normal(self, x: np.ndarray) -> np.ndarray:
+    def normal(self, x: npt.ArrayLike) -> np.ndarray:
         """Unit upward surface normal ``(..., 2)``."""
         s = np.asarray(self.slope(x), dtype=float)
         n = np.stack([-s, np.ones_like(s)], axis=-1)
@@ -98,10 +99,10 @@ class Flat(Terrain):
     def __post_init__(self) -> None:
         object.__setattr__(self, "ground_height", _finite("ground_height", self.ground_height))
 
-    def height(self, x: np.ndarray) -> np.ndarray:
+    def height(self, x: npt.ArrayLike) -> np.ndarray:
         return np.full(np.shape(x), self.ground_height)
 
-    def slope(self, x: np.ndarray) -> np.ndarray:
+    def slope(self, x: npt.ArrayLike) -> np.ndarray:
         return np.zeros(np.shape(x))
 
     def to_dict(self) -> dict[str, Any]:
@@ -126,10 +127,10 @@ class Slope(Terrain):
         object.__setattr__(self, "angle", angle)
         object.__setattr__(self, "ground_height", _finite("ground_height", self.ground_height))
 
-    def height(self, x: np.ndarray) -> np.ndarray:
+    def height(self, x: npt.ArrayLike) -> np.ndarray:
         return self.ground_height - math.tan(self.angle) * np.asarray(x, dtype=float)
 
-    def slope(self, x: np.ndarray) -> np.ndarray:
+    def slope(self, x: npt.ArrayLike) -> np.ndarray:
         return np.full(np.shape(x), -math.tan(self.angle))
 
     def to_dict(self) -> dict[str, Any]:
@@ -161,14 +162,14 @@ class Blocks(Terrain):
         object.__setattr__(self, "edges", edges)
         object.__setattr__(self, "heights", heights)
 
-    def _index(self, x: np.ndarray) -> np.ndarray:
+    def _index(self, x: npt.ArrayLike) -> np.ndarray:
         i = np.searchsorted(self.edges, np.asarray(x, dtype=float), side="right") - 1
         return np.clip(i, 0, self.heights.size - 1)
 
-    def height(self, x: np.ndarray) -> np.ndarray:
+    def height(self, x: npt.ArrayLike) -> np.ndarray:
         return self.heights[self._index(x)]
 
-    def slope(self, x: np.ndarray) -> np.ndarray:
+    def slope(self, x: npt.ArrayLike) -> np.ndarray:
         return np.zeros(np.shape(x))
 
     def risers(self) -> np.ndarray:
@@ -218,21 +219,21 @@ class SteppingStones(Terrain):
     def floor(self) -> float:
         return float(self.heights.min()) - self.pit_depth
 
-    def _stone(self, x: np.ndarray) -> np.ndarray:
+    def _stone(self, x: npt.ArrayLike) -> np.ndarray:
         """Index of the stone under ``x``, −1 over a gap."""
         x = np.asarray(x, dtype=float)
         i = np.searchsorted(self.starts, x, side="right") - 1
         ic = np.clip(i, 0, self.starts.size - 1)
         return np.where((i >= 0) & (x <= self.ends[ic]), ic, -1)
 
-    def height(self, x: np.ndarray) -> np.ndarray:
+    def height(self, x: npt.ArrayLike) -> np.ndarray:
         i = self._stone(x)
         return np.where(i >= 0, self.heights[np.maximum(i, 0)], self.floor)
 
-    def slope(self, x: np.ndarray) -> np.ndarray:
+    def slope(self, x: npt.ArrayLike) -> np.ndarray:
         return np.zeros(np.shape(x))
 
-    def contact_height(self, x: np.ndarray) -> np.ndarray:
+    def contact_height(self, x: npt.ArrayLike) -> np.ndarray:
         x = np.asarray(x, dtype=float)
         last = self.starts.size - 1
         before = np.clip(np.searchsorted(self.ends, x, side="left") - 1, 0, last)
@@ -241,7 +242,7 @@ class SteppingStones(Terrain):
         i = self._stone(x)
         return np.where(i >= 0, self.heights[np.maximum(i, 0)], rim)
 
-    def landable(self, x: np.ndarray) -> np.ndarray:
+    def landable(self, x: npt.ArrayLike) -> np.ndarray:
         return self._stone(x) >= 0
 
     def risers(self) -> np.ndarray:
@@ -271,10 +272,10 @@ class Polyline(Terrain):
         object.__setattr__(self, "x", x)
         object.__setattr__(self, "y", y)
 
-    def height(self, x: np.ndarray) -> np.ndarray:
+    def height(self, x: npt.ArrayLike) -> np.ndarray:
         return np.interp(np.asarray(x, dtype=float), self.x, self.y)
 
-    def slope(self, x: np.ndarray) -> np.ndarray:
+    def slope(self, x: npt.ArrayLike) -> np.ndarray:
         x = np.asarray(x, dtype=float)
         seg = np.diff(self.y) / np.diff(self.x)
         i = np.searchsorted(self.x, x, side="right") - 1

@@ -24,6 +24,7 @@ from dataclasses import dataclass, field
 from math import comb
 
 import numpy as np
+import numpy.typing as npt
 
 from gaitcore.hybrid.impact import relabel
 from gaitcore.model.compass import CompassGait
@@ -57,17 +58,17 @@ class _Constraint(abc.ABC):
     def ddphi(self, theta: np.ndarray) -> np.ndarray:
         """``φ''(θ)``, vectorised over ``θ``."""
 
-    def configuration(self, theta: np.ndarray) -> np.ndarray:
+    def configuration(self, theta: npt.ArrayLike) -> np.ndarray:
         """``Φ(θ) = [θ, φ(θ)]``, shape ``θ.shape + (2,)``."""
         theta = np.asarray(theta, dtype=float)
         return np.stack([theta, self.phi(theta)], axis=-1)
 
-    def tangent(self, theta: np.ndarray) -> np.ndarray:
+    def tangent(self, theta: npt.ArrayLike) -> np.ndarray:
         """``Φ'(θ) = [1, φ'(θ)]``, shape ``θ.shape + (2,)``."""
         theta = np.asarray(theta, dtype=float)
         return np.stack([np.ones_like(theta), self.dphi(theta)], axis=-1)
 
-    def curvature(self, theta: np.ndarray) -> np.ndarray:
+    def curvature(self, theta: npt.ArrayLike) -> np.ndarray:
         """``Φ''(θ) = [0, φ''(θ)]``, shape ``θ.shape + (2,)``."""
         theta = np.asarray(theta, dtype=float)
         return np.stack([np.zeros_like(theta), self.ddphi(theta)], axis=-1)
@@ -174,7 +175,7 @@ class BezierConstraint(_Constraint):
     @classmethod
     def from_configurations(cls, q_start: np.ndarray, q_end: np.ndarray,
                             slope_start: float, slope_end: float,
-                            shape_points: np.ndarray | None = None, degree: int = 5
+                            shape_points: npt.ArrayLike | None = None, degree: int = 5
                             ) -> BezierConstraint:
         """From the end configurations, the end slopes ``φ'`` and the inner shape points.
 
@@ -340,7 +341,7 @@ def step_constraint(model: CompassGait, step_length: float, height_change: float
                     previous_step_length: float | None = None,
                     previous_height_change: float | None = None,
                     slope_start: float = -1.0, slope_end: float = -1.0,
-                    shape_points: np.ndarray | None = None,
+                    shape_points: npt.ArrayLike | None = None,
                     degree: int = 5) -> BezierConstraint:
     """"A step of length L and height change Δh": a Bézier from feet to feet.
 

@@ -61,7 +61,9 @@ class HZDController:
         self.reset()
 
     @staticmethod
-    def _constraint_arrays(c: VirtualConstraint) -> tuple:
+    def _constraint_arrays(c: VirtualConstraint) -> tuple[np.ndarray, np.ndarray, np.ndarray,
+                                                          np.ndarray, np.ndarray, bool,
+                                                          float, float]:
         a = np.ascontiguousarray(c.coefficients)
         if c.linear:
             d1 = d2 = np.zeros((c.m, 1))

@@ -24,6 +24,7 @@ import numpy as np
 from gaitcore.hybrid.impact import impact_matrix, relabel
 from gaitcore.model.compass import CompassGait
 from gaitcore.vhc.constraints import BezierConstraint, Constraint
+from gaitcore.vhc.hzd import HybridZeroDynamics
 from gaitcore.vhc.zero_dynamics import ZeroDynamics
 
 
@@ -147,7 +148,8 @@ def restricted_map(z_plus: float | np.ndarray, delta: float, big_gamma: float, p
     return delta * delta * (big_gamma * np.asarray(z_plus, dtype=float) + psi)
 
 
-def fixed_point(zd: ZeroDynamics, factor: ImpactFactor | float) -> RestrictedFixedPoint:
+def fixed_point(zd: ZeroDynamics | HybridZeroDynamics, factor: ImpactFactor | float
+                ) -> RestrictedFixedPoint:
     """``Z* = δ²Ψ / (1 − δ²Γ)`` of a periodic constraint and its stability ``δ²Γ < 1``.
 
     Args:
@@ -217,7 +219,8 @@ def predict_steps(steps: Sequence[tuple[ZeroDynamics, float]], z0: float) -> Ste
     z0 = float(z0)
     if not (math.isfinite(z0) and z0 > 0.0):
         raise ValueError(f"z0 must be a finite number > 0, got {z0!r}")
-    z_plus, z_minus = [z0], []
+    z_plus: list[float] = [z0]
+    z_minus: list[float] = []
     for k, (zd, delta) in enumerate(steps):
         if z_plus[-1] <= zd.min_entry_speed:
             return StepPrediction(np.array(z_plus), np.array(z_minus), k,

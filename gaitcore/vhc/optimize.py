@@ -132,7 +132,8 @@ class _Problem:
         self.evaluations = 0
         self.foot_rows = True
 
-    def evaluate(self, x: np.ndarray) -> tuple[float, np.ndarray, np.ndarray, list, list]:
+    def evaluate(self, x: np.ndarray
+                 ) -> tuple[float, np.ndarray, np.ndarray, list, list, str]:
         if self._x is not None and np.array_equal(x, self._x):
             return self._value
         self.evaluations += 1
@@ -384,7 +385,7 @@ def _result(walker, problem, res, c, degree, limits) -> OptimalGait:
                   iterations=int(getattr(res, "nit", 0)), evaluations=problem.evaluations)
     nan = math.nan
     if why or violations:
-        worst = sorted(violations, key=violations.get, reverse=True)
+        worst = sorted(violations, key=violations.__getitem__, reverse=True)
         reason = why or ("cannot meet " + ", ".join(worst) + f" (SLSQP: {res.message})")
         return OptimalGait(OptimizeStatus.INFEASIBLE, reason, None, z_star=nan,
                            multiplier=nan, period=nan, speed=nan, step_length=nan, **common)

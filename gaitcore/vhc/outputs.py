@@ -18,7 +18,7 @@ from __future__ import annotations
 
 import functools
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -60,6 +60,7 @@ class VirtualConstraint:
     theta_minus: float
     coefficients: np.ndarray
     linear: bool = False
+    _h_inv: np.ndarray = field(init=False, repr=False)  # H⁻¹, set by __post_init__
 
     def __post_init__(self) -> None:
         h0 = _matrix("H0", self.H0)
@@ -235,14 +236,14 @@ def from_compass_constraint(constraint: BezierConstraint | LinearConstraint
     """The two-link instance of a compass-gait constraint ``q2 = φ(q1)``: ``H₀ = [0, 1]``,
     ``c = [1, 0]``, identical curve."""
     if isinstance(constraint, LinearConstraint):
-        return VirtualConstraint([[0.0, 1.0]], [1.0, 0.0], constraint.theta0,
-                                 constraint.thetaf, [[constraint.slope, constraint.offset]],
-                                 linear=True)
+        return VirtualConstraint(np.array([[0.0, 1.0]]), np.array([1.0, 0.0]), constraint.theta0,
+                                 constraint.thetaf,
+                                 np.array([[constraint.slope, constraint.offset]]), linear=True)
     if not isinstance(constraint, BezierConstraint) or constraint.degree < 3:
         raise ValueError("constraint must be a LinearConstraint or a BezierConstraint of "
                          "degree ≥ 3")
-    return VirtualConstraint([[0.0, 1.0]], [1.0, 0.0], constraint.theta0, constraint.thetaf,
-                             constraint.coefficients[None, :])
+    return VirtualConstraint(np.array([[0.0, 1.0]]), np.array([1.0, 0.0]), constraint.theta0,
+                             constraint.thetaf, constraint.coefficients[None, :])
 
 
 __all__ = ["VirtualConstraint", "from_compass_constraint", "hip_phase", "joint_outputs"]

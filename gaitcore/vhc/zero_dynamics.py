@@ -24,6 +24,7 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+import numpy.typing as npt
 
 from gaitcore.model.compass import CompassGait, seed_to_world
 from gaitcore.vhc.constraints import Constraint
@@ -254,7 +255,7 @@ def _sharp_dip(z: np.ndarray, resolved: float = 50.0) -> np.ndarray:
 
 
 def zero_dynamics(model: CompassGait, constraint: Constraint, *, num: int = 1001,
-                  normal: np.ndarray = (0.0, 1.0), theta_start: float | None = None,
+                  normal: npt.ArrayLike = (0.0, 1.0), theta_start: float | None = None,
                   theta_end: float | None = None) -> ZeroDynamics:
     """Tabulate a constraint's zero dynamics on ``num`` uniform phase samples.
 
