@@ -258,7 +258,7 @@ class CompassGait:
         dq = np.asarray(dq, dtype=float)
         return {k: np.einsum("...ij,...j->...i", jac, dq) for k, jac in self.jacobians(q).items()}
 
-    def angular_momentum(self, q: np.ndarray, dq: np.ndarray, about: np.ndarray,
+    def angular_momentum(self, q: np.ndarray, dq: np.ndarray, about: npt.ArrayLike,
                          stance_foot: npt.ArrayLike = (0.0, 0.0),
                          stance_foot_velocity: npt.ArrayLike = (0.0, 0.0),
                          bodies: tuple[str, ...] = ("stance_leg", "hip", "swing_leg"),
@@ -322,7 +322,7 @@ def to_drake(q: np.ndarray, dq: np.ndarray) -> np.ndarray:
     return np.stack([st, sw, dq[..., 0], dq[..., 0] + dq[..., 1]], axis=-1)
 
 
-def from_drake(x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+def from_drake(x: npt.ArrayLike) -> tuple[np.ndarray, np.ndarray]:
     """Drake's ``[θ_st, θ_sw, θ̇_st, θ̇_sw]`` → seed ``(q, q̇)``, with ``q2`` in ``[−2π, 0)``."""
     x = np.asarray(x, dtype=float)
     if x.shape[-1] != 4:

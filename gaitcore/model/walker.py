@@ -278,7 +278,7 @@ class Walker:
         """``K + V`` [J]."""
         return self.kinetic_energy(q, dq) + self.potential_energy(q, stance_foot_height)
 
-    def angular_momentum(self, q: np.ndarray, dq: np.ndarray, about: np.ndarray,
+    def angular_momentum(self, q: np.ndarray, dq: np.ndarray, about: npt.ArrayLike,
                          stance_foot: npt.ArrayLike = (0.0, 0.0),
                          stance_foot_velocity: npt.ArrayLike = (0.0, 0.0),
                          links: tuple[int, ...] | None = None) -> np.ndarray:
