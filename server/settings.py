@@ -6,6 +6,7 @@ import json
 import os
 from dataclasses import dataclass, field, fields, replace
 from pathlib import Path
+from typing import Any
 
 from gaitcore import LibrarySpec
 
@@ -143,11 +144,11 @@ class Settings:
         return f"sqlite:///{self.library_dir / 'gait-explorer.sqlite3'}"
 
     @classmethod
-    def from_env(cls, environ: dict[str, str] | None = None, **overrides: object) -> Settings:
+    def from_env(cls, environ: dict[str, str] | None = None, **overrides: Any) -> Settings:
         """Settings from ``GAIT_EXPLORER_<NAME>`` variables (``CORS_ORIGINS`` comma-separated,
         ``VIZ_ENABLED`` 1/0, true/false, yes/no), then ``overrides``."""
         env = os.environ if environ is None else environ
-        values: dict[str, object] = {}
+        values: dict[str, Any] = {}  # parsed per field; the dataclass checks each
         for f in fields(cls):
             raw = env.get(ENV_PREFIX + f.name.upper())
             if raw is None:
@@ -167,10 +168,10 @@ class Settings:
                 except ValueError as exc:
                     raise ValueError(f"{ENV_PREFIX}{f.name.upper()} must be a number, "
                                      f"got {raw!r}") from exc
-        return replace(cls(**values), **overrides)  # type: ignore[arg-type]
+        return replace(cls(**values), **overrides)
 
 
-def _tuples(value: object) -> object:
+def _tuples(value: Any) -> Any:
     return tuple(_tuples(v) for v in value) if isinstance(value, list) else value
 
 

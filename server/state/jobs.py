@@ -23,7 +23,7 @@ import os
 import pickle
 import time
 from collections import deque
-from collections.abc import AsyncIterator, Callable
+from collections.abc import AsyncIterator, Callable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -135,7 +135,7 @@ class Job:
             progress = JobProgress(unit=p["unit"], done=p["done"], total=total,
                                    fraction=None if not total else p["done"] / total,
                                    t=p.get("t"), elapsed=p["elapsed"])
-        return JobInfo(id=self.id, kind=self.kind, status=self.status,  # type: ignore[arg-type]
+        return JobInfo(id=self.id, kind=self.kind, status=self.status,
                        message=self.message, created_at=self.created_at,
                        started_at=self.started_at, finished_at=self.finished_at,
                        time_limit=self.time_limit, progress=progress,
@@ -164,7 +164,7 @@ class Job:
 
     def emit(self, kind: str) -> None:
         self.seq += 1
-        event = JobEvent(seq=self.seq, type=kind, job=self.info())  # type: ignore[arg-type]
+        event = JobEvent(seq=self.seq, type=kind, job=self.info())
         self.events.append(event.model_dump(mode="json"))
         self._changed.set()
         self._changed = asyncio.Event()
@@ -250,7 +250,7 @@ class JobManager:
         :data:`INSTANCE_TIMEOUT`) and mark their queued and running jobs interrupted."""
         now = time.time()
         with self.engine.begin() as conn:
-            rows = conn.execute(select(instances.c.id, instances.c.heartbeat_at)).all()
+            rows = conn.execute(select(instances.c.id, instances.c.heartbeat_at)).tuples().all()
             gone = [i for i, beat in rows if i != self.instance
                     and (beat < now - INSTANCE_TIMEOUT or instance_gone(i))]
             if gone:
@@ -541,7 +541,7 @@ class JobManager:
         for job in finished[:max(0, len(finished) - self.max_retained)]:
             del self._jobs[job.id]
         with self.engine.begin() as conn:
-            done = conn.execute(select(jobs.c.id).where(jobs.c.status.in_(TERMINAL))
+            done: Sequence[str] = conn.execute(select(jobs.c.id).where(jobs.c.status.in_(TERMINAL))
                                 .order_by(jobs.c.created_at.desc())
                                 .offset(self.max_retained)).scalars().all()
             if done:

@@ -76,7 +76,9 @@ class ResultStore:
             arrays["footholds"] = np.asarray(output.walk.footholds, dtype=float)
         if output.walk is not None and output.walk.samples is not None:
             arrays["samples"] = np.asarray(output.walk.samples, dtype=float)
-        files.write_with(self._path(result_id, ".npz"), lambda f: np.savez(f, **arrays))
+        files.write_with(
+            self._path(result_id, ".npz"), lambda f: np.savez(f, allow_pickle=False, **arrays)
+        )
         files.write_bytes(self._path(result_id, ".json"), output.json)
         now = time.time()
         row = {
@@ -156,7 +158,10 @@ class ResultStore:
         thread, or let a worker process write it (:meth:`write_csv` there)."""
         path = self._path(result_id, ".csv")
         if not path.exists():
-            write_csv(self._path(result_id, ".npz"), self.row(result_id)["columns"], path)
+            row = self.row(result_id)
+            if row is None:
+                raise KeyError(f"no stored result {result_id!r}")
+            write_csv(self._path(result_id, ".npz"), row["columns"], path)
         return path
 
     def forget(self, result_id: str) -> None:
