@@ -7,6 +7,8 @@ samples, messages), so callers cannot tell the two apart except by speed.
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import numpy as np
 
 from gaitcore.hybrid import kernel
@@ -17,6 +19,9 @@ from gaitcore.hybrid.swing import GuardRule, SwingEvents
 from gaitcore.hybrid.terrain_kernel import terrain_arrays
 from gaitcore.model.compass import CompassGait
 from gaitcore.terrain.profiles import Blocks, Flat, Polyline, Slope, SteppingStones, Terrain
+
+if TYPE_CHECKING:  # at run time simulate.py is imported where used, as below
+    from gaitcore.hybrid.simulate import Controller
 
 _STATUS_ORDER = ("steps_done", "fell", "walked_backwards", "tripped", "forbidden_foothold",
                  "invalid_impact", "time_limit", "integration_failed", "tripped", "stopped")
@@ -44,7 +49,7 @@ def problem(model: CompassGait, terrain: Terrain, controller: object, rule: Guar
 
 
 def run(model: CompassGait, q0: np.ndarray, dq0: np.ndarray, terrain: Terrain,
-        controller: object, steps: int, t_max: float, foot: np.ndarray, rule: GuardRule,
+        controller: Controller | None, steps: int, t_max: float, foot: np.ndarray, rule: GuardRule,
         rtol: float, atol: float, sample_dt: float | None, on_step=None):
     """Walk with the kernel; returns the raw ``(status, t, x, foot, records, samples)``.
 
@@ -86,7 +91,7 @@ def run(model: CompassGait, q0: np.ndarray, dq0: np.ndarray, terrain: Terrain,
 
 
 def simulate_compiled(model: CompassGait, q0: np.ndarray, dq0: np.ndarray, terrain: Terrain,
-                      controller: object, steps: int, t_max: float, foot: np.ndarray,
+                      controller: Controller | None, steps: int, t_max: float, foot: np.ndarray,
                       rule: GuardRule, rtol: float, atol: float, sample_dt: float | None,
                       on_step=None):
     """A :class:`~gaitcore.hybrid.simulate.Simulation` from the compiled kernel."""
@@ -96,7 +101,7 @@ def simulate_compiled(model: CompassGait, q0: np.ndarray, dq0: np.ndarray, terra
     code, t, x, foot_final, rec, smp = run(model, q0, dq0, terrain, controller, steps,
                                            t_max, foot, rule, rtol, atol, sample_dt, on_step)
     status = WalkStatus(_STATUS_ORDER[code])
-    records = []
+    records: list[StepRecord] = []
     done = rec[~np.isnan(rec[:, 0])]
     if done.size:
         lost = (model.kinetic_energy(done[:, 5:7], done[:, 7:9])

@@ -22,6 +22,7 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+import numpy.typing as npt
 
 from gaitcore.model.compass import CompassGait
 from gaitcore.model.walker import Walker
@@ -112,7 +113,7 @@ def impact_matrix(model: CompassGait | Walker, q: np.ndarray) -> np.ndarray:
 
 
 def impact_map(model: CompassGait | Walker, q: np.ndarray, dq: np.ndarray,
-               normal: np.ndarray = (0.0, 1.0),
+               normal: npt.ArrayLike = (0.0, 1.0),
                trailing_normal: np.ndarray | None = None,
                friction: float | None = None) -> Impact:
     """Apply the foot strike at pre-impact state ``(q, q̇)`` with the stance foot at rest.

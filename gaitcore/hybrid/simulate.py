@@ -25,6 +25,7 @@ Every way a run can end is a :class:`WalkStatus` with a message, never an except
 from __future__ import annotations
 
 import enum
+import functools
 import math
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -218,7 +219,7 @@ def simulate(model: CompassGait, q0: np.ndarray, dq0: np.ndarray, *,
         log.add(np.array([t]), np.concatenate([q, dq])[:, None], 0, foot)
     status, message = WalkStatus.STEPS_DONE, f"completed {steps} steps"
     for k in range(steps):
-        if hasattr(controller, "on_step"):
+        if controller is not None and hasattr(controller, "on_step"):
             controller.on_step(k, t, q, dq)
         if on_step is not None and on_step(k, t, q, dq) is False:
             status, message = WalkStatus.STOPPED, f"stopped at the start of step {k}"
@@ -226,7 +227,7 @@ def simulate(model: CompassGait, q0: np.ndarray, dq0: np.ndarray, *,
         ends = SwingEvents(model, terrain, foot, rule)
         end = integrate_swing(rhs, t, t_max, np.concatenate([q, dq]), ends,
                               dict(method=method, rtol=rtol, atol=atol), sample_dt,
-                              lambda ts, ys, k=k, foot=foot: log.add(ts, ys, k, foot))
+                              functools.partial(log.add, k=k, foot=foot))
         if end.which == FAILED:
             status, message = WalkStatus.INTEGRATION_FAILED, f"step {k}: {end.message}"
             break

@@ -224,7 +224,8 @@ def _dip_event(ends: SwingEvents):
     the foot passes the guard line, and one at every dip towards the ground)."""
     def dip(t: float, x: np.ndarray) -> float:
         return ends.guard_rate(x)
-    dip.terminal, dip.direction = False, 1.0
+    # solve_ivp reads an event's options off the function; mypy has no function attributes.
+    dip.terminal, dip.direction = False, 1.0  # type: ignore[attr-defined]
     return dip
 
 
