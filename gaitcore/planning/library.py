@@ -30,6 +30,7 @@ from collections.abc import Callable
 from concurrent.futures import ProcessPoolExecutor
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -424,7 +425,7 @@ def _impact_delta(model: CompassGait, spec: LibrarySpec, configs: np.ndarray, c:
 def _assemble(model: CompassGait, spec: LibrarySpec, configs: np.ndarray, delta: np.ndarray,
               rows: list[dict]) -> PrimitiveLibrary:
     k = len(rows)
-    out: dict[str, np.ndarray] = {
+    out: dict[str, Any] = {  # field → array (Any: the dict field _cache is a keyword too)
         "start": np.array([r["start"] for r in rows], dtype=int),
         "end": np.array([r["end"] for r in rows], dtype=int),
         "shape": np.array([r["shape"] for r in rows], dtype=int),

@@ -138,8 +138,8 @@ class _Search:
         ``x`` are cut to the configuration and the speed."""
         lib = self.lib
         i = None if vmap is None else vmap.index(x)
-        if i is not None and vmap.moves[i] is not None:
-            ks = vmap.moves[i]
+        ks = None if vmap is None or i is None else vmap.moves[i]
+        if ks is not None:
             ks = ks[(lib.start[ks] == config) & (lib.z_lo[ks] <= z) & (z <= lib.z_hi[ks])]
             if ks.size == 0:
                 return None
@@ -462,6 +462,7 @@ def _best_first(search: _Search, tree: _Tree, planner: str, max_nodes: int, dead
         else:
             # The terrain's viable sets replace the library's hull as the pruning rule:
             # they are exact up to the goal, where the hull would still ask for a future.
+            assert vmap is not None and viable is not None  # set above for this planner
             h, _ = _viability(search, viable, ks, xs, hs, zs, zm, depth)
             keep = vmap.contains(xs, ends, zs)
         for j in np.flatnonzero(keep):

@@ -28,6 +28,7 @@ import time
 from dataclasses import dataclass
 
 import numpy as np
+import numpy.typing as npt
 
 from gaitcore.planning.footholds import FootholdRules, Footholds
 from gaitcore.planning.library import PrimitiveLibrary
@@ -75,7 +76,8 @@ class ViabilityMap:
         s = self.sets[i, configuration]
         return s[~np.isnan(s[:, 0])]
 
-    def contains(self, x: np.ndarray, configuration: np.ndarray, z: np.ndarray) -> np.ndarray:
+    def contains(self, x: npt.ArrayLike, configuration: npt.ArrayLike, z: npt.ArrayLike
+                 ) -> np.ndarray:
         """Whether each ``z`` lies in ``V(x, a)``: True at or beyond the target, False
         off the lattice."""
         x, a, z = np.broadcast_arrays(np.asarray(x, float), np.asarray(configuration, int),
