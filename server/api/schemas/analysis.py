@@ -9,7 +9,7 @@ description, and a request over one is a 422 naming the field.
 from __future__ import annotations
 
 import math
-from typing import Literal
+from typing import TYPE_CHECKING, Literal
 
 import numpy as np
 from pydantic import BaseModel, Field, ValidationInfo, field_validator, model_validator
@@ -18,6 +18,13 @@ from gaitcore import SweepStatus
 from server.api.schemas.common import DrakeState, ModelParameters, ModelSpec, Pair, Request, State
 from server.api.schemas.jobs import TimeLimit
 from server.api.schemas.simulate import StatusName
+
+# Literals of the core's names (pydantic documents each as an inline enum, which the UI
+# reads); mypy cannot evaluate a Literal built at run time, so it checks them as str.
+if TYPE_CHECKING:
+    SweepStatusName = str
+else:
+    SweepStatusName = Literal[tuple(s.value for s in SweepStatus)]
 
 #: Slopes one bifurcation diagram walks at most, and steps in all (slopes × (transient +
 #: record)): about 5 ms a step, so at most a couple of minutes.
@@ -267,7 +274,7 @@ class ShapeSweepResult(BaseModel):
     """Grids are indexed ``[i][j]``: ``i`` along offset1, ``j`` along offset2."""
 
     result_id: str = Field(description="GET /api/results/{result_id}.json or .csv")
-    status: Literal[tuple(s.value for s in SweepStatus)]  # type: ignore[valid-type]
+    status: SweepStatusName
     message: str
     model: ModelParameters
     step_length: float

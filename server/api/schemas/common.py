@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable
-from typing import Annotated, Literal
+from typing import Annotated, Literal, TypeVar
 
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Discriminator, Field, Tag, model_validator
@@ -25,15 +25,15 @@ Coordinate = Annotated[float, Field(ge=-1e6, le=1e6, description="[m]")]
 Pair = tuple[float, float]
 
 
-def fixed(item: object, n: int) -> object:
-    """A JSON array of exactly ``n`` items (requests are strict: lists, not tuples)."""
-    return Annotated[list[item], Field(min_length=n, max_length=n)]  # type: ignore[valid-type]
+_T = TypeVar("_T")
+#: A JSON array of exactly two items, ``Two[Angle]`` (requests are strict: lists, not tuples).
+Two = Annotated[list[_T], Field(min_length=2, max_length=2)]
 
 
 class ModelParameters(Request):
     """The compass gait's parameters (gaitcore.CompassGait), SI units."""
 
-    model_config = ConfigDict(json_schema_extra={"examples": [CompassGait.goswami().to_dict()]})
+    model_config = ConfigDict(json_schema_extra={"examples": [{**CompassGait.goswami().to_dict()}]})
 
     leg_mass: float = Field(ge=1e-3, le=1e4, description="mass of each leg [kg]")
     leg_length: float = Field(ge=1e-2, le=100.0, description="leg length [m]")
@@ -116,8 +116,8 @@ class SeedState(Request):
     relative to the stance leg [rad]; ``dq`` their rates [rad/s]."""
 
     convention: Literal["seed"] = "seed"
-    q: fixed(Angle, 2) = Field(description="(q1, q2) [rad]")  # type: ignore[valid-type]
-    dq: fixed(Rate, 2) = Field(description="(q̇1, q̇2) [rad/s]")  # type: ignore[valid-type]
+    q: Two[Angle] = Field(description="(q1, q2) [rad]")
+    dq: Two[Rate] = Field(description="(q̇1, q̇2) [rad/s]")
 
     def seed(self) -> tuple[np.ndarray, np.ndarray]:
         return np.array(self.q), np.array(self.dq)

@@ -9,8 +9,9 @@ become 422s naming the constraint.
 from __future__ import annotations
 
 from functools import lru_cache
-from typing import Annotated, Literal
+from typing import TYPE_CHECKING, Annotated, Literal
 
+import numpy as np
 from pydantic import BaseModel, Field, model_validator
 
 from gaitcore import (
@@ -23,6 +24,13 @@ from gaitcore import (
     step_constraint,
 )
 from server.api.schemas.common import ModelSpec, Request
+
+# Literals of the core's names (pydantic documents each as an inline enum, which the UI
+# reads); mypy cannot evaluate a Literal built at run time, so it checks them as str.
+if TYPE_CHECKING:
+    GaitName = str
+else:
+    GaitName = Literal[GAIT_NAMES]
 
 #: Most Bézier coefficients (degree 20); more only adds round-off.
 MAX_COEFFICIENTS = 21
@@ -59,7 +67,7 @@ class BezierSpec(Request):
         return self
 
     def build(self, model: CompassGait) -> Constraint:
-        return BezierConstraint(coefficients=self.coefficients, theta0=self.theta0,
+        return BezierConstraint(coefficients=np.asarray(self.coefficients), theta0=self.theta0,
                                 thetaf=self.thetaf)
 
 
@@ -140,7 +148,7 @@ class GaitSpec(Request):
     'goswami' walker; with another model it is the same curve ``q2 = φ(q1)``."""
 
     kind: Literal["gait"]
-    name: Literal[GAIT_NAMES] = Field(  # type: ignore[valid-type]
+    name: GaitName = Field(
         description=f"one of {', '.join(GAIT_NAMES)}")
 
     def build(self, model: CompassGait) -> Constraint:

@@ -57,7 +57,10 @@ class VHCController(Request):
         return self
 
     def build(self, model: CompassGait) -> VHCFactory:
-        specs = [self.constraint] if self.constraints is None else self.constraints
+        specs = self.constraints
+        if specs is None:
+            assert self.constraint is not None  # _one_source: exactly one of the two
+            specs = [self.constraint]
         return VHCFactory(tuple(s.build(model) for s in specs), self.kp, self.kd,
                           self.u_max, self.cycle)
 

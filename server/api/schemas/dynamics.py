@@ -11,7 +11,7 @@ from server.api.schemas.common import (
     Pair,
     Request,
     State,
-    fixed,
+    Two,
 )
 
 
@@ -21,7 +21,7 @@ class DynamicsRequest(Request):
     model: ModelSpec = "goswami"
     state: State
     u: float = Field(0.0, ge=-1e5, le=1e5, description="hip torque [N·m]")
-    stance_foot: fixed(Coordinate, 2) = Field(  # type: ignore[valid-type]
+    stance_foot: Two[Coordinate] = Field(
         [0.0, 0.0], description="world position of the stance foot [m] (kinematics and V)")
 
 

@@ -7,7 +7,7 @@ from typing import Annotated, Literal
 from pydantic import BaseModel, Field, model_validator
 
 from gaitcore import LibrarySpec
-from server.api.schemas.common import ModelParameters, ModelSpec, Pair, Request, fixed
+from server.api.schemas.common import ModelParameters, ModelSpec, Pair, Request, Two
 
 #: Bounds of a library built on request: its size is configurations² × shapes primitives.
 MAX_CONFIGURATIONS = 64
@@ -42,7 +42,7 @@ class LibrarySpecBody(Request):
         LibrarySpec.touchdown_descent, ge=0.0, le=2.0,
         description="vertical over horizontal speed of the swing foot coming down onto its "
                     "foothold; sets each landing configuration's φ'(θf); null: slope_end")
-    shapes: list[fixed(Offset, 2)] = Field(  # type: ignore[valid-type]
+    shapes: list[Two[Offset]] = Field(
         default_factory=lambda: [list(s) for s in LibrarySpec.shapes], min_length=1,
         max_length=MAX_SHAPES, description="offsets of the two inner Bézier coefficients [rad]")
     u_max: float | None = Field(LibrarySpec.u_max, gt=0.0, le=1e4,
@@ -55,7 +55,7 @@ class LibrarySpecBody(Request):
                       description="zero-dynamics grid points per primitive")
     min_step_length: float = Field(LibrarySpec.min_step_length, ge=0.0, le=1.0,
                                    description="the guard's minimum step length [m]")
-    pairs: Annotated[list[fixed(float, 2)] | None,  # type: ignore[valid-type]
+    pairs: Annotated[list[Two[float]] | None,
                      Field(min_length=1, max_length=MAX_CONFIGURATIONS,
                            description="explicit (step_length, height_change) "
                                        "configurations instead of the grid")] = None

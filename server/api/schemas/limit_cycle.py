@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from typing import Literal
+from typing import TYPE_CHECKING, Literal
 
 from pydantic import BaseModel, Field
 
@@ -14,7 +14,12 @@ from server.api.schemas.terrain import PeriodicTerrain, SlopeTerrain
 #: Newton iterations one synchronous request may ask for; more run as a job.
 SYNC_MAX_ITERATIONS = 50
 
-CycleStatusName = Literal[tuple(s.value for s in CycleStatus)]  # type: ignore[valid-type]
+# Literals of the core's names (pydantic documents each as an inline enum, which the UI
+# reads); mypy cannot evaluate a Literal built at run time, so it checks them as str.
+if TYPE_CHECKING:
+    CycleStatusName = str
+else:
+    CycleStatusName = Literal[tuple(s.value for s in CycleStatus)]
 
 
 class LimitCycleRequest(Request):

@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Literal
+from typing import TYPE_CHECKING, Literal
 
 from pydantic import BaseModel, Field, model_validator
 
@@ -13,8 +13,18 @@ from server.api.schemas.common import Coordinate, Pair, Request
 from server.api.schemas.library import MAX_CONFIGURATIONS, LibraryId
 from server.api.schemas.terrain import FlatTerrain, TerrainSpec
 
-PlannerName = Literal[PLANNERS]  # type: ignore[valid-type]
-CostName = Literal[COSTS]  # type: ignore[valid-type]
+# Literals of the core's names (pydantic documents each as an inline enum, which the UI
+# reads); mypy cannot evaluate a Literal built at run time, so it checks them as str.
+if TYPE_CHECKING:
+    PlannerName = str
+    CostName = str
+    PlanStatusName = str
+    ExecutionStatusName = str
+else:
+    PlannerName = Literal[PLANNERS]
+    CostName = Literal[COSTS]
+    PlanStatusName = Literal[tuple(s.value for s in PlanStatus)]
+    ExecutionStatusName = Literal[tuple(s.value for s in ExecutionStatus)]
 #: Largest node budget and time limit of one synchronous plan.
 MAX_NODES = 200_000
 SYNC_TIME_LIMIT = 10.0
@@ -173,7 +183,7 @@ class PlanResult(BaseModel):
     result_id: str = Field(description="GET /api/results/{result_id}.json or .csv (a row "
                                        "per step)")
     library: str
-    status: Literal[tuple(s.value for s in PlanStatus)]  # type: ignore[valid-type]
+    status: PlanStatusName
     message: str
     ok: bool = Field(description="status is success")
     planner: PlannerName
@@ -219,7 +229,7 @@ class ExecutionResult(BaseModel):
 
     result_id: str
     library: str
-    status: Literal[tuple(s.value for s in ExecutionStatus)]  # type: ignore[valid-type]
+    status: ExecutionStatusName
     message: str
     ok: bool
     planner: PlannerName

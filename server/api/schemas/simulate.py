@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import math
-from typing import Any, Literal
+from typing import TYPE_CHECKING, Any, Literal
 
 from pydantic import BaseModel, Field, model_validator
 
@@ -19,7 +19,12 @@ SYNC_MAX_STEPS = 100
 MAX_SAMPLES = 100_000
 DEFAULT_SAMPLE_DT = 0.01
 
-StatusName = Literal[tuple(s.value for s in WalkStatus)]  # type: ignore[valid-type]
+# Literals of the core's names (pydantic documents each as an inline enum, which the UI
+# reads); mypy cannot evaluate a Literal built at run time, so it checks them as str.
+if TYPE_CHECKING:
+    StatusName = str
+else:
+    StatusName = Literal[tuple(s.value for s in WalkStatus)]
 
 
 class GuardRuleSpec(Request):

@@ -10,7 +10,7 @@ from pydantic import BaseModel, Discriminator, Field, Tag
 
 from gaitcore import Terrain, generate_terrain, terrain_from_dict
 from gaitcore.terrain.generators import MAX_PIECES
-from server.api.schemas.common import Coordinate, Request, fixed
+from server.api.schemas.common import Coordinate, Request, Two
 
 #: Longest array in a terrain description (gaitcore's generators make at most this many).
 MAX_POINTS = MAX_PIECES + 1
@@ -78,9 +78,11 @@ RunUp = Annotated[float, Field(ge=0.0, le=100.0, description="flat ground before
 
 
 class _GeneratorSpec(Request):
+    generator: str  # each generator's name, a Literal
+
     def build(self) -> Terrain:
         params = self.model_dump(exclude={"generator"})
-        return generate_terrain(self.generator, **params)  # type: ignore[attr-defined]
+        return generate_terrain(self.generator, **params)
 
 
 BlockLength = Annotated[float, Field(ge=0.05, le=100.0)]
@@ -105,9 +107,9 @@ class RandomBlocksGenerator(_GeneratorSpec):
     generator: Literal["random_blocks"]
     seed: Seed = 0
     length: CourseLength = 10.0
-    block_length: fixed(BlockLength, 2) = Field(  # type: ignore[valid-type]
+    block_length: Two[BlockLength] = Field(
         [0.4, 1.0], description="(min, max) block length [m]")
-    height_change: fixed(HeightChange, 2) = Field(  # type: ignore[valid-type]
+    height_change: Two[HeightChange] = Field(
         [-0.05, 0.05], description="(min, max) change from one block to the next [m]")
     run_up: RunUp = 1.0
     height_step: float | None = Field(None, ge=1e-4, le=1.0,
@@ -133,11 +135,11 @@ class RandomStonesGenerator(_GeneratorSpec):
     generator: Literal["random_stones"]
     seed: Seed = 0
     length: CourseLength = 10.0
-    stone_length: fixed(BlockLength, 2) = Field(  # type: ignore[valid-type]
+    stone_length: Two[BlockLength] = Field(
         [0.2, 0.5], description="(min, max) stone length [m]")
-    gap: fixed(GapLength, 2) = Field(  # type: ignore[valid-type]
+    gap: Two[GapLength] = Field(
         [0.05, 0.25], description="(min, max) gap [m]")
-    height_change: fixed(HeightChange, 2) = Field(  # type: ignore[valid-type]
+    height_change: Two[HeightChange] = Field(
         [-0.03, 0.03], description="(min, max) change from one stone to the next [m]")
     run_up: RunUp = 1.0
     pit_depth: float = Field(1.0, gt=0.0, le=1e3, description="[m]")

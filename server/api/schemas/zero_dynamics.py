@@ -9,13 +9,13 @@ fixed point) is ``null``.
 from __future__ import annotations
 
 import math
-from typing import Annotated, Literal
+from typing import TYPE_CHECKING, Annotated, Literal
 
 import numpy as np
 from pydantic import BaseModel, Field, model_validator
 
 from gaitcore import GaitStatus, Limit, Slope
-from server.api.schemas.common import ModelSpec, Request, fixed
+from server.api.schemas.common import ModelSpec, Request, Two
 from server.api.schemas.constraint import MAX_GRID, ConstraintSpec, ResolvedConstraint
 
 #: Most points of each array in a response (the grid itself may be finer).
@@ -37,7 +37,7 @@ class ZeroDynamicsRequest(Request):
     slope: float | None = Field(None, gt=-math.pi / 4, lt=math.pi / 4,
                                 description="terrain slope angle [rad] under the stance foot "
                                             "(positive descends forward); default flat")
-    normal: fixed(Annotated[float, Field(ge=-1e3, le=1e3)], 2) | None = Field(  # type: ignore[valid-type]
+    normal: Two[Annotated[float, Field(ge=-1e3, le=1e3)]] | None = Field(
         None, description="or the upward terrain normal (world x forward, y up), any length")
     u_max: float | None = Field(None, gt=0.0, le=1e5, description="|u| ≤ u_max [N·m]")
     min_normal_force: float | None = Field(None, ge=-1e6, le=1e6,
@@ -69,8 +69,14 @@ class ZeroDynamicsRequest(Request):
         return np.asarray(Slope(self.slope or 0.0).normal(0.0), dtype=float)
 
 
-LimitName = Literal[tuple(limit.value for limit in Limit)]  # type: ignore[valid-type]
-GaitStatusName = Literal[tuple(s.value for s in GaitStatus)]  # type: ignore[valid-type]
+# Literals of the core's names (pydantic documents each as an inline enum, which the UI
+# reads); mypy cannot evaluate a Literal built at run time, so it checks them as str.
+if TYPE_CHECKING:
+    LimitName = str
+    GaitStatusName = str
+else:
+    LimitName = Literal[tuple(limit.value for limit in Limit)]
+    GaitStatusName = Literal[tuple(s.value for s in GaitStatus)]
 Numbers = list[float | None]
 
 
