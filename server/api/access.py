@@ -115,11 +115,12 @@ def websocket_origins_checked(origins: list[re.Pattern[str] | None] | None) -> I
         kwargs.setdefault("origins", origins)
         return original(*args, **kwargs)
 
-    ws_server.serve = serve  # type: ignore[assignment]
+    # websockets' serve is a class; replacing it for the block is the point here.
+    ws_server.serve = serve  # type: ignore[assignment, misc]
     try:
         yield
     finally:
-        ws_server.serve = original  # type: ignore[assignment]
+        ws_server.serve = original  # type: ignore[misc]
 
 
 def _only_disconnects(exc: BaseException) -> bool:

@@ -20,6 +20,7 @@ Other tables keep their plain column names.
 from __future__ import annotations
 
 import io
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -98,7 +99,7 @@ def _pairs(a: np.ndarray) -> list[list[float]]:
 
 
 def dynamics_result(model: CompassGait, q: np.ndarray, dq: np.ndarray, u: float,
-                    stance_foot: tuple[float, float]) -> DynamicsResult:
+                    stance_foot: Sequence[float]) -> DynamicsResult:
     """M, C, G, q̈, energies, angular momentum and points at one state."""
     points = model.points(q, stance_foot)
     ddq = model.accelerations(q, dq, u)

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
+from typing import Any
 
 import numpy as np
 
@@ -58,7 +59,7 @@ def _finite(x: float) -> float | None:
 
 
 def analyse_zero_dynamics(model: CompassGait, constraint: Constraint, after: Constraint,
-                          normal: np.ndarray, limits: dict[str, float | None], num: int,
+                          normal: np.ndarray, limits: dict[str, Any], num: int,
                           max_points: int, step_time_z0: Sequence[float],
                           portrait_z0: Sequence[float]) -> bytes:
     """Everything POST /api/zero-dynamics reports (see :class:`ZeroDynamicsResult`).
@@ -76,7 +77,8 @@ def analyse_zero_dynamics(model: CompassGait, constraint: Constraint, after: Con
     k = response_grid(num, max_points)
     gam, psi = zd.Gamma[k], zd.Psi[k]
     z_all = zd.speed_squared(np.asarray(portrait_z0, dtype=float))
-    times = zd.step_time(np.asarray(step_time_z0, dtype=float)) if step_time_z0 else []
+    times: np.ndarray | list[float] = (
+        zd.step_time(np.asarray(step_time_z0, dtype=float)) if step_time_z0 else [])
     with np.errstate(over="ignore", invalid="ignore"):
         portrait = [{"z0": z0, "Z": (gam * z0 + psi).tolist(),
                      "completes": bool(np.all(z_all[i] > 0.0))}

@@ -42,7 +42,7 @@ def add_schemas(app: FastAPI, *models: type[BaseModel]) -> None:
             components.setdefault(model.__name__, body)
         return schema
 
-    app.openapi = openapi  # type: ignore[method-assign]
+    app.openapi = openapi  # type: ignore[method-assign]  # FastAPI's documented override
 
 
 def install_docs(app: FastAPI) -> None:

@@ -149,9 +149,10 @@ def install_error_handlers(app: FastAPI) -> None:
     from server.compute.workers import ClientGoneError
 
     app.add_exception_handler(ClientGoneError, _client_gone)
-    app.add_exception_handler(RequestValidationError, _validation_error)
-    app.add_exception_handler(InputError, _input_error)
-    app.add_exception_handler(HTTPException, _http_error)
+    # Starlette types every handler as taking Exception; each of these gets its own class.
+    app.add_exception_handler(RequestValidationError, _validation_error)  # type: ignore[arg-type]
+    app.add_exception_handler(InputError, _input_error)  # type: ignore[arg-type]
+    app.add_exception_handler(HTTPException, _http_error)  # type: ignore[arg-type]
     app.add_exception_handler(Exception, _unexpected)
 
 

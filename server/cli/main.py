@@ -70,7 +70,7 @@ def _serve(args: argparse.Namespace) -> int:
 
     if not 0 <= args.port <= 65535:
         raise ValueError(f"port must lie in [0, 65535], got {args.port}")
-    overrides: dict[str, object] = {}
+    overrides: dict[str, Any] = {}
     if args.data_dir is not None:
         overrides["data_dir"] = args.data_dir
     if args.database_url is not None:

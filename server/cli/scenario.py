@@ -228,7 +228,7 @@ def controller(raw: Any, walker: CompassGait, path: str = "controller"
     if "constraint" not in spec:
         raise fail(f"{path}.constraint", "missing: the virtual constraint to enforce")
     curve = constraint(spec["constraint"], walker, f"{path}.constraint")
-    gains = {k: number(spec[k], f"{path}.{k}") for k in ("kp", "kd") if k in spec}
+    gains: dict[str, Any] = {k: number(spec[k], f"{path}.{k}") for k in ("kp", "kd") if k in spec}
     u_max = optional(spec, "u_max", path, number)
     return checked(path, lambda: ConstraintController(walker, curve, u_max=u_max, **gains))
 
@@ -296,8 +296,9 @@ def simulate_options(raw: dict[str, Any]) -> dict[str, Any]:
         out["sample_dt"] = optional(raw, "sample_dt", "scenario", number)
     if raw.get("rule") is not None:
         rule = section(raw["rule"], "rule", ("min_step_length", "min_hip_height"))
+        # mypy matches ** of floats against every field, check_swing_path (a bool) too.
         out["rule"] = checked("rule", lambda: GuardRule(
-            **{k: number(v, f"rule.{k}") for k, v in rule.items()}))
+            **{k: number(v, f"rule.{k}") for k, v in rule.items()}))  # type: ignore[arg-type]
     return out | tolerances(raw, ("rtol", "atol"))
 
 

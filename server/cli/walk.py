@@ -135,7 +135,7 @@ def _state_flags(raw: dict[str, Any], args: argparse.Namespace) -> None:
 
 def _controller_flags(raw: dict[str, Any], args: argparse.Namespace) -> None:
     if args.gait is not None:
-        old = raw.get("controller") if isinstance(raw.get("controller"), dict) else {}
+        old = raw["controller"] if isinstance(raw.get("controller"), dict) else {}
         gains = {k: v for k, v in old.items() if k in ("kp", "kd", "u_max")}
         raw["controller"] = {"kind": "vhc", "constraint": {"kind": "gait", "name": args.gait},
                              **gains}

@@ -97,11 +97,12 @@ class Panel:
         """Show ``state`` in the readouts (and the plots when ``plots``)."""
         self.play.label = "Pause" if playing else "Play"
         self.play.icon = viser.Icon.PLAYER_PAUSE if playing else viser.Icon.PLAYER_PLAY
-        self.time.value = round(state.t, 2)
-        self.t.value = round(state.t, 3)
-        self.step.value = int(state.step)
-        self.dtheta.value = round(float(state.dq[0]), 4)
-        self.energy.value = round(state.energy, 4)
+        # viser declares the value setter apart from its getter: mypy sees it read-only.
+        self.time.value = round(state.t, 2)  # type: ignore[misc]
+        self.t.value = round(state.t, 3)  # type: ignore[misc]
+        self.step.value = int(state.step)  # type: ignore[misc]
+        self.dtheta.value = round(float(state.dq[0]), 4)  # type: ignore[misc]
+        self.energy.value = round(state.energy, 4)  # type: ignore[misc]
         if plots:
             self.phase.data = self.track.phase_series(state.t)
             self.energy_plot.data = self.track.energy_series(state.t)

@@ -18,13 +18,14 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import Final
 
 import numpy as np
 
 from gaitcore.model.compass import CompassGait
 
 #: Up direction handed to ``SceneApi.set_up_direction``: the world's y axis.
-SCENE_UP = "+y"
+SCENE_UP: Final = "+y"
 
 #: Depth (viewer z) of each leg's centre line [fraction of the leg length], so the two
 #: cylinders do not intersect where the legs pass each other.

@@ -16,6 +16,7 @@ one that just landed. Mass spheres have radius ∝ mass^(1/3) (:func:`poses.mass
 
 from __future__ import annotations
 
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -50,9 +51,9 @@ class WalkScene:
 
     track: Track
     root: viser.FrameHandle
-    walker: dict[str, viser.SceneNodeHandle]
-    impacts: list[viser.SceneNodeHandle]
-    trail: list[tuple[float, viser.SceneNodeHandle]]
+    walker: Mapping[str, viser.SceneNodeHandle]
+    impacts: Sequence[viser.SceneNodeHandle]
+    trail: Sequence[tuple[float, viser.SceneNodeHandle]]
     _impacts_shown: int = 0
     _trail_shown: int = 0
 

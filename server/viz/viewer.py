@@ -16,6 +16,7 @@ from typing import Any
 
 import numpy as np
 from fastapi import APIRouter, HTTPException
+from fastapi.routing import APIRoute
 
 from gaitcore import CompassGait, Terrain
 from server.api.convert import TRAJECTORY_COLUMNS, Output
@@ -141,6 +142,7 @@ def viz_router(service: VizService, store: Callable[[], ResultStore],
     """viz's router, with its error responses and an example documented."""
     router = make_router(service, walk_lookup(store), exporter)
     for route in router.routes:
+        assert isinstance(route, APIRoute)  # make_router's routes are all HTTP routes
         path = getattr(route, "path", "")
         if path.endswith("/show"):
             route.responses.update(json_error_responses(404, 409, 422))
