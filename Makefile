@@ -31,14 +31,17 @@ test-fast: $(BIN)/python
 	$(BIN)/python -m pip install --quiet -e ".[test]"
 	$(BIN)/python -m pytest -m "not slow"
 
+# mypy reads [tool.mypy] in pyproject.toml (gaitcore and server) and needs the project's own
+# dependencies installed to check the calls into them.
 lint: $(BIN)/python
-	$(BIN)/python -m pip install --quiet "ruff>=0.6,<1"
+	$(BIN)/python -m pip install --quiet -e ".[test]"
 	$(BIN)/ruff check .
 	$(BIN)/ruff format --check $(FORMATTED)
+	$(BIN)/python -m mypy
 
 bench: $(BIN)/python
 	$(BIN)/python -m pip install --quiet -e .
 	for b in benchmarks/bench_*.py; do $(BIN)/python $$b || exit 1; done
 
 clean:
-	rm -rf $(VENV) build *.egg-info .pytest_cache .ruff_cache
+	rm -rf $(VENV) build *.egg-info .pytest_cache .ruff_cache .mypy_cache

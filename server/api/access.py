@@ -120,7 +120,7 @@ def websocket_origins_checked(origins: list[re.Pattern[str] | None] | None) -> I
     try:
         yield
     finally:
-        ws_server.serve = original  # type: ignore[misc]
+        ws_server.serve = original  # type: ignore[misc]  # put back, as above
 
 
 def _only_disconnects(exc: BaseException) -> bool:
