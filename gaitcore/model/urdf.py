@@ -290,7 +290,8 @@ def _tree(robot, joints, stance_link, pivot):
             continue
         adjacent[joint.parent].append((joint, joint.child, +1))
         adjacent[joint.child].append((joint, joint.parent, -1))
-    order, via, seen = [stance_link], {stance_link: None}, {stance_link}
+    order, seen = [stance_link], {stance_link}
+    via: dict[str, tuple | None] = {stance_link: None}  # link → (joint, parent, sign)
     for link in order:
         for joint, other, direction in adjacent[link]:
             if other not in seen:

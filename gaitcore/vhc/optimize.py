@@ -134,7 +134,7 @@ class _Problem:
 
     def evaluate(self, x: np.ndarray
                  ) -> tuple[float, np.ndarray, np.ndarray, list, list, str]:
-        if self._x is not None and np.array_equal(x, self._x):
+        if self._x is not None and self._value is not None and np.array_equal(x, self._x):
             return self._value
         self.evaluations += 1
         try:
@@ -147,7 +147,7 @@ class _Problem:
     def jacobian(self, x: np.ndarray) -> np.ndarray:
         """Forward differences of ``[cost, eq, ineq]`` at once (one design sweep serves
         the cost and both constraint sets), cached for ``x``."""
-        if self._jx is not None and np.array_equal(x, self._jx):
+        if self._jx is not None and self._jac is not None and np.array_equal(x, self._jx):
             return self._jac
         base = self._stack(x)
         jac = np.empty((base.size, x.size))
