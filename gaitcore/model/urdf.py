@@ -94,7 +94,7 @@ def _meta(root) -> dict:
 def _number(text: str | None, where: str) -> float:
     try:
         value = float(text or "")  # a missing attribute (None) fails as "" does
-    except ValueError:
+    except (TypeError, ValueError):
         raise ValueError(f"urdf: {where} must be a number, got {text!r}") from None
     if not math.isfinite(value):
         raise ValueError(f"urdf: {where} must be finite, got {text!r}")
