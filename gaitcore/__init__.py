@@ -22,6 +22,7 @@ from gaitcore.hybrid.limit_cycle import CycleStatus, LimitCycle, find_limit_cycl
 from gaitcore.hybrid.simulate import GuardRule, Simulation, StepRecord, WalkStatus, simulate
 from gaitcore.hybrid.warmup import warm_up
 from gaitcore.model.compass import B, CompassGait, from_drake, seed_to_world, to_drake
+from gaitcore.model.drawing import WalkerDrawing, walker_drawing
 from gaitcore.model.presets import WALKERS, walker_preset
 from gaitcore.model.urdf import load_urdf
 from gaitcore.model.urdf_export import to_urdf
@@ -163,6 +164,7 @@ __all__ = [
     "VirtualConstraint",
     "WalkStatus",
     "Walker",
+    "WalkerDrawing",
     "ZeroDynamics",
     "admissible_interval",
     "as_walker",
@@ -213,6 +215,7 @@ __all__ = [
     "to_urdf",
     "viability_map",
     "viable_speeds",
+    "walker_drawing",
     "walker_preset",
     "warm_up",
     "zero_dynamics",

@@ -25,6 +25,7 @@ from server.api.convert import Output, limit_cycle_output, simulation_output, te
 from server.api.convert_constraints import analyse_zero_dynamics, evaluate_constraint
 from server.compute.progress import PROGRESS_INTERVAL, Progress
 from server.compute.tasks.analysis import TASKS as ANALYSIS_TASKS
+from server.compute.tasks.gaits import TASKS as GAIT_TASKS
 from server.compute.tasks.planning import TASKS as PLANNING_TASKS
 
 #: Periods walked from a limit cycle's fixed point so the 3D view can show it.
@@ -130,5 +131,5 @@ STOPPABLE = frozenset({"basin", "shape_sweep"})
 TASKS: dict[str, Callable[..., Any]] = {
     "simulate": run_simulation, "limit_cycle": run_limit_cycle, "terrain": run_terrain,
     "evaluate_constraint": run_constraint_evaluation, "zero_dynamics": run_zero_dynamics,
-    "warm_up": warm_up, **PLANNING_TASKS, **ANALYSIS_TASKS,
+    "warm_up": warm_up, **PLANNING_TASKS, **ANALYSIS_TASKS, **GAIT_TASKS,
 }

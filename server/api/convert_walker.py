@@ -1,0 +1,135 @@
+"""gaitcore walkers → :class:`~server.api.schemas.walker.WalkerDescription` bodies.
+
+The drawing is gaitcore's (``gaitcore.model.drawing``) at the standing posture
+``gaitcore.vhc.gait_design.standing_configuration`` (feet together, upright, the posture a
+foot strike leaves unchanged), or at the coordinates' zero with the root upright for a
+walker without mirror data. The parameters list each number of the walker's ``links``
+form with the unit and bounds of its field in :class:`~server.api.schemas.walker.LinkSpec`.
+"""
+
+from __future__ import annotations
+
+import functools
+import inspect
+import math
+from typing import Any
+
+import numpy as np
+from pydantic import BaseModel
+
+from gaitcore import WALKERS, Walker
+from gaitcore.model.drawing import walker_drawing
+from gaitcore.vhc.gait_design import standing_configuration
+from server.api.schemas.walker import (
+    Joint,
+    LinkSpec,
+    LinksWalker,
+    Mass,
+    Parameter,
+    Segment,
+    WalkerDescription,
+    walker_form,
+)
+
+
+def preset_text(name: str) -> str:
+    """The first paragraph of the preset constructor's docstring, on one line."""
+    doc = inspect.getdoc(WALKERS[name]) or name
+    return " ".join(doc.split("\n\n")[0].split())
+
+
+def posture(walker: Walker, q: list[float] | None = None) -> tuple[np.ndarray, str]:
+    """The configuration a walker is drawn in, and which one it is."""
+    if q is not None:
+        if len(q) != walker.n:
+            raise ValueError(f"q must have {walker.n} entries for walker {walker.name!r}, "
+                             f"got {len(q)}")
+        return np.array(q, dtype=float), "given"
+    if walker.mirror is not None:
+        return standing_configuration(walker), "standing"
+    zero = np.zeros(walker.n)
+    zero[0] = math.pi / 2
+    return zero, "zero"
+
+
+def _field_schema(model: type[BaseModel], field: str) -> dict[str, Any]:
+    """A field's JSON schema: a pair's item schema, a nullable number's number schema."""
+    prop = model.model_json_schema()["properties"][field]
+    if "items" in prop:
+        prop = {**prop["items"], **{k: v for k, v in prop.items() if k != "items"}}
+    for option in prop.get("anyOf", ()):
+        if option.get("type") == "number":
+            prop = {**option, **{k: v for k, v in prop.items() if k != "anyOf"}}
+    return prop
+
+
+@functools.cache
+def _bounds(model: type[BaseModel], field: str
+            ) -> tuple[float | None, float | None, bool, str, str]:
+    """Lower bound, upper bound, whether the lower is exclusive, unit and description of a
+    field, from its JSON schema."""
+    prop = _field_schema(model, field)
+    lo = prop.get("minimum", prop.get("exclusiveMinimum"))
+    hi = prop.get("maximum", prop.get("exclusiveMaximum"))
+    return (None if lo is None else float(lo), None if hi is None else float(hi),
+            "exclusiveMinimum" in prop, str(prop.get("unit", "")),
+            str(prop.get("description", "")))
+
+
+def parameters(form: LinksWalker) -> list[Parameter]:
+    """Every number of ``form``'s links with its unit and bounds."""
+    out = []
+    for i, link in enumerate(form.links):
+        for field in ("mass", "inertia", "com", "joint", "joint_offset", "armature",
+                      "torque_limit"):
+            if field == "joint" and i == 0:
+                continue  # the root's joint is the stance foot
+            if field == "torque_limit" and not link.actuated:
+                continue
+            lo, hi, above, unit, text = _bounds(LinkSpec, field)
+            value: Any = getattr(link, field)
+            if isinstance(value, list):
+                for axis, v in zip("xy", value, strict=True):
+                    out.append(Parameter(path=f"links[{i}].{field}[{'xy'.index(axis)}]",
+                                         value=v, unit=unit, minimum=lo, maximum=hi,
+                                         exclusive_minimum=above,
+                                         description=f"{link.name}: {text} ({axis})"))
+                continue
+            out.append(Parameter(path=f"links[{i}].{field}", value=value, unit=unit,
+                                 minimum=lo, maximum=hi, exclusive_minimum=above,
+                                 description=f"{link.name}: {text}"))
+    lo, hi, _, unit, text = _bounds(LinksWalker, "gravity")
+    out.append(Parameter(path="gravity", value=form.gravity, unit=unit, minimum=lo,
+                         maximum=hi, description=f"gravitational acceleration {text}"))
+    return out
+
+
+def _pair(v: np.ndarray) -> tuple[float, float]:
+    return float(v[0]), float(v[1])
+
+
+def describe(walker: Walker, preset: str | None, description: str,
+             q: list[float] | None = None) -> WalkerDescription:
+    """The :class:`WalkerDescription` of ``walker``."""
+    qq, source = posture(walker, q)
+    d = walker_drawing(walker, qq)
+    lay = d.layout
+    links = walker.links
+    segments = [Segment(link=int(k), label=lay.segment_label[j], start=_pair(d.segment_start[j]),
+                        end=_pair(d.segment_end[j])) for j, k in enumerate(lay.segment_link)]
+    joints = [Joint(link=i, name=links[i].joint_name or links[i].name,
+                    position=_pair(d.joints[i]), actuated=bool(links[i].actuated),
+                    torque_limit=links[i].torque_limit) for i in range(walker.n)]
+    masses = [Mass(link=int(k), name=links[k].name, mass=float(lay.mass[j]),
+                   inertia=float(lay.inertia[j]), position=_pair(d.masses[j]))
+              for j, k in enumerate(lay.mass_link)]
+    ys = np.concatenate([d.segment_end[:, 1], d.joints[:, 1], d.masses[:, 1]])
+    form = walker_form(walker)
+    return WalkerDescription(
+        name=walker.name, preset=preset, description=description, n=walker.n,
+        actuated=[links[i].joint_name or links[i].name for i in walker.actuated],
+        total_mass=walker.total_mass, gravity=walker.gravity, height=float(ys.max()),
+        can_walk=walker.mirror is not None, posture=[float(v) for v in qq],
+        posture_source=source, segments=segments, joints=joints, masses=masses,
+        points={k: _pair(v) for k, v in d.points.items()}, parameters=parameters(form),
+        form=form)

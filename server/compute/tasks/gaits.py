@@ -1,0 +1,46 @@
+"""Walker descriptions and gait optimisation in worker processes.
+
+``describe_walker`` builds any walker spec (a URDF is parsed here, not in the event loop)
+and returns its description as JSON bytes; ``walker_presets`` does so for every preset.
+``optimize_gait`` runs gaitcore.optimize_gait, reporting SLSQP iterations as progress
+through the optimiser's ``callback``; the result (a status, never an exception) is stored
+for download.
+"""
+
+from __future__ import annotations
+
+import json
+from collections.abc import Callable
+from typing import Any
+
+from gaitcore import WALKERS, walker_preset
+from server.api.convert_walker import describe, preset_text
+from server.api.schemas.walker import CompassWalker, LinksWalker, UrdfWalker, build_walker
+from server.compute.progress import Progress
+
+SPEC_TEXT = {CompassWalker: "A compass gait from its parameters (two legs, a hip mass).",
+             LinksWalker: "A planar walker from its links.",
+             UrdfWalker: "A planar walker read from a URDF document."}
+
+
+def run_describe_walker(spec: str | CompassWalker | LinksWalker | UrdfWalker,
+                        q: list[float] | None, progress: Progress | None = None) -> bytes:
+    """The description (drawing, parameters) of any walker spec, as JSON."""
+    walker = build_walker(spec)
+    if isinstance(spec, str):
+        out = describe(walker, spec, preset_text(spec), q)
+    else:
+        out = describe(walker, None, SPEC_TEXT[type(spec)], q)
+    return out.model_dump_json().encode()
+
+
+def run_walker_presets(progress: Progress | None = None) -> bytes:
+    """Every preset's description, as a JSON list."""
+    items = [describe(walker_preset(name), name, preset_text(name)).model_dump(mode="json")
+             for name in WALKERS]
+    return json.dumps(items, ensure_ascii=False).encode()
+
+
+TASKS: dict[str, Callable[..., Any]] = {
+    "describe_walker": run_describe_walker, "walker_presets": run_walker_presets,
+}
