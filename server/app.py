@@ -26,6 +26,7 @@ from server.api.routes import (
     analysis,
     constraints,
     dynamics,
+    gaits,
     jobs,
     libraries,
     limit_cycle,
@@ -116,7 +117,7 @@ def create_app(settings: Settings | None = None, *,
     app.add_middleware(Access, settings=settings)  # outermost: host, token, owner
     install_error_handlers(app)
     for module in (meta, dynamics, constraints, zero_dynamics, simulate, limit_cycle, terrain,
-                   libraries, plan, analysis, jobs, results, walkers):
+                   libraries, plan, analysis, jobs, results, walkers, gaits):
         app.include_router(module.router, prefix="/api")
     app.include_router(viz_router(viz, lambda: app.state.services.store,
                                   make_exporter(lambda: app.state.services)), prefix="/api")

@@ -20,9 +20,11 @@ Cost ``"torque²"``: ``∫ Σ u_j² dt / L`` [N²·m·s]; ``"cost_of_transport"`
 
 from __future__ import annotations
 
+import dataclasses
 import enum
 import math
 import warnings
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
@@ -81,6 +83,7 @@ class GaitLimits:
 class OptimizeStatus(enum.StrEnum):
     OPTIMAL = "optimal"
     INFEASIBLE = "infeasible"
+    STOPPED = "stopped"  # the callback returned False
 
 
 @dataclass(frozen=True, eq=False)
@@ -89,7 +92,7 @@ class OptimalGait:
 
     Attributes:
         status, reason: ``optimal``, or ``infeasible`` with the constraint that could not be
-            met.
+            met, or ``stopped`` when the callback asked (the design reached, evaluated).
         constraint: the gait's (impact-invariant) virtual constraint.
         cost: the cost at the optimum (in its unit).
         z_star, multiplier, period, speed, step_length: the fixed point ``Z*`` [rad²/s²],
@@ -287,7 +290,8 @@ def add_foot_rows(walker: Walker, vc: VirtualConstraint, zd: HybridZeroDynamics,
 def optimize_gait(walker: Walker | CompassGait, *, speed: float | None = None,
                   step_length: float | None = None, cost: str = "torque²",
                   limits: GaitLimits = GaitLimits(), degree: int = 5, num: int = 61,
-                  initial: np.ndarray | None = None, max_iter: int = 200) -> OptimalGait:
+                  initial: np.ndarray | None = None, max_iter: int = 200,
+                  callback: Callable[[int], bool | None] | None = None) -> OptimalGait:
     """An impact-invariant periodic gait of least ``cost`` meeting ``limits``.
 
     Args:
@@ -303,6 +307,8 @@ def optimize_gait(walker: Walker | CompassGait, *, speed: float | None = None,
             at 1001).
         initial: a design vector to start from instead of the generic guess.
         max_iter: SLSQP iterations.
+        callback: called after every SLSQP iteration with the number done so far (both
+            stages); returning ``False`` stops the search (status ``stopped``).
     Returns:
         An :class:`OptimalGait`; a request that cannot be met is ``status="infeasible"``
         with the violated constraints named, never an exception.
@@ -333,19 +339,41 @@ def optimize_gait(walker: Walker | CompassGait, *, speed: float | None = None,
     # admissible, at speed), then the swing foot's path from there.
     x = x0
     stages = (False, True) if initial is None else (True,)
+    hook = _Hook(callback)
     for foot_rows in (stages if limits.swing_path else (False,)):
         problem.foot_rows = foot_rows
         problem._x = problem._jx = None
         first = problem.evaluate(x)
         if first[5]:
             return _result(walker, problem, _NoRun(x), c, degree, limits)
-        res = _slsqp(problem, x, bounds, max_iter, abs(first[0]), first[1].size)
+        res = _slsqp(problem, x, bounds, max_iter, abs(first[0]), first[1].size, hook)
         x = res.x
+        if hook.stopped:
+            return _stopped(_result(walker, problem, res, c, degree, limits), hook.done)
     return _result(walker, problem, res, c, degree, limits)
 
 
+class _Hook:
+    """SLSQP's callback: counts iterations, stops the search when ``callback`` says so."""
+
+    def __init__(self, callback: Callable[[int], bool | None] | None):
+        self.callback, self.done, self.stopped = callback, 0, False
+
+    def __call__(self, xk: np.ndarray) -> None:
+        self.done += 1
+        if self.callback is not None and self.callback(self.done) is False:
+            self.stopped = True
+            raise StopIteration
+
+
+def _stopped(out: OptimalGait, done: int) -> OptimalGait:
+    reason = f"stopped on request after {done} iterations"
+    return dataclasses.replace(out, status=OptimizeStatus.STOPPED,
+                               reason=f"{reason} ({out.reason})" if out.reason else reason)
+
+
 def _slsqp(problem: _Problem, x0: np.ndarray, bounds, max_iter: int, scale: float,
-           n_eq: int):
+           n_eq: int, hook: _Hook | None = None):
     scale = max(1e-9, scale)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", RuntimeWarning)
@@ -355,7 +383,8 @@ def _slsqp(problem: _Problem, x0: np.ndarray, bounds, max_iter: int, scale: floa
                                       "jac": lambda x: problem.jacobian(x)[1:1 + n_eq]},
                                      {"type": "ineq", "fun": lambda x: problem.evaluate(x)[2],
                                       "jac": lambda x: problem.jacobian(x)[1 + n_eq:]}],
-                        bounds=bounds, options={"maxiter": int(max_iter), "ftol": 1e-9})
+                        bounds=bounds, options={"maxiter": int(max_iter), "ftol": 1e-9},
+                        callback=hook)
 
 
 @dataclass

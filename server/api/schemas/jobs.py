@@ -12,7 +12,7 @@ from server.api.schemas.simulate import SimulateRequest
 
 JobStatus = Literal["queued", "running", "succeeded", "failed", "cancelled", "interrupted"]
 JobKind = Literal["simulate", "limit_cycle", "library", "plan_execute", "bifurcation", "basin",
-                  "shape_sweep"]
+                  "shape_sweep", "gait_optimize"]
 EventType = Literal["queued", "started", "progress", "succeeded", "failed", "cancelled",
                     "interrupted"]
 

@@ -10,13 +10,16 @@ for download.
 from __future__ import annotations
 
 import json
+import math
 from collections.abc import Callable
 from typing import Any
 
-from gaitcore import WALKERS, walker_preset
+from gaitcore import WALKERS, Walker, optimize_gait, walker_preset
+from server.api.convert import Output
+from server.api.convert_gaits import optimize_output, optimize_result
 from server.api.convert_walker import describe, preset_text
 from server.api.schemas.walker import CompassWalker, LinksWalker, UrdfWalker, build_walker
-from server.compute.progress import Progress
+from server.compute.progress import Progress, Reporter
 
 SPEC_TEXT = {CompassWalker: "A compass gait from its parameters (two legs, a hip mass).",
              LinksWalker: "A planar walker from its links.",
@@ -41,6 +44,31 @@ def run_walker_presets(progress: Progress | None = None) -> bytes:
     return json.dumps(items, ensure_ascii=False).encode()
 
 
+def run_build_walker(spec: str | CompassWalker | LinksWalker | UrdfWalker,
+                     progress: Progress | None = None) -> Walker:
+    """The walker of a spec (gaitcore's ValueError for what it rejects)."""
+    return build_walker(spec)
+
+
+def run_optimize_gait(walker: Walker, options: dict[str, Any], request: dict[str, Any] | None,
+                      result_id: str, progress: Progress | None = None) -> Output:
+    """gaitcore.optimize_gait; progress counts SLSQP iterations (both stages)."""
+    report = Reporter(progress, "iterations")
+    done = [0]
+
+    def on_iteration(k: int) -> None:
+        done[0] = k
+        report(k)
+
+    report(0)
+    gait = optimize_gait(walker, callback=on_iteration, **options)
+    report.last = -math.inf  # the final count always goes out
+    report(done[0])
+    return optimize_output(optimize_result(gait, walker.name, options["cost"], result_id,
+                                           request))
+
+
 TASKS: dict[str, Callable[..., Any]] = {
     "describe_walker": run_describe_walker, "walker_presets": run_walker_presets,
+    "build_walker": run_build_walker, "optimize_gait": run_optimize_gait,
 }
