@@ -12,6 +12,7 @@ import sys
 from typing import Any
 
 from gaitcore import __version__
+from server.cli import optimize as cli_optimize
 from server.cli import plan as cli_plan
 from server.cli import walk as cli_walk
 
@@ -200,6 +201,7 @@ def parser() -> argparse.ArgumentParser:
     serve.set_defaults(run=_serve)
     cli_walk.add_commands(sub, EPILOG)
     cli_plan.add_commands(sub, EPILOG)
+    cli_optimize.add_commands(sub, EPILOG)
     return top
 
 

@@ -103,7 +103,7 @@ class OptimizeResult(BaseModel):
     """The optimiser's answer: a gait, or the status and reason why there is none."""
 
     kind: Literal["gait_optimize"] = "gait_optimize"
-    result_id: str
+    result_id: str = Field(description="GET /api/results/{result_id}.json or .csv")
     status: Literal["optimal", "infeasible", "stopped"]
     reason: str
     walker: str
