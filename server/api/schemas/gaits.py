@@ -10,7 +10,7 @@ loads its JSON into :class:`OptimizeRequest`). Bounds mirror gaitcore's own chec
 from __future__ import annotations
 
 import math
-from typing import Literal
+from typing import Any, Literal
 
 from pydantic import BaseModel, Field, model_validator
 
@@ -79,7 +79,7 @@ class OptimizeRequest(Request):
                 raise ValueError(f"{name} must be finite")
         return self
 
-    def options(self) -> dict[str, object]:
+    def options(self) -> dict[str, Any]:
         """gaitcore.optimize_gait's keyword arguments (the walker apart)."""
         return {"speed": self.speed, "step_length": self.step_length, "cost": self.cost,
                 "limits": self.limits.build(), "degree": self.degree, "num": self.num,
