@@ -7,12 +7,14 @@ import { $, download, setStatus } from "./js/dom.js";
 import { Designer } from "./js/designer.js";
 import { LimitCycle } from "./js/limitcycle.js";
 import { ModelPanel } from "./js/model.js";
+import { OptimizePanel } from "./js/optimize.js";
 import { Planner } from "./js/plan.js";
 import { Simulate } from "./js/simulate.js";
 import { ScenarioLinkError, Store, decodeHash, defaultScenario, parseScenario } from "./js/state.js";
 import { VizView } from "./js/viz.js";
+import { WalkerPanel } from "./js/walker.js";
 
-const TABS = ["design", "simulate", "cycle", "plan", "analysis"];
+const TABS = ["design", "simulate", "cycle", "plan", "analysis", "walkers"];
 /** Views that show the 3D walk. */
 const WITH_VIZ = new Set(["simulate", "plan"]);
 
@@ -122,6 +124,11 @@ async function main() {
   cycle.init();
   plan.init();
   analysis.init();
+  const walkers = new WalkerPanel($("#walker-panel"));
+  const optimize = new OptimizePanel($("#optimize-panel"), walkers);
+  Object.assign(panels, { walkers, optimize });
+  await walkers.init();
+  optimize.init();
   wireScenario(store, panels);
   store.writeUrl();
   document.body.dataset.ready = "true";

@@ -1,9 +1,12 @@
 """gaitcore walkers → :class:`~server.api.schemas.walker.WalkerDescription` bodies.
 
-The drawing is gaitcore's (``gaitcore.model.drawing``) at the standing posture
-``gaitcore.vhc.gait_design.standing_configuration`` (feet together, upright, the posture a
-foot strike leaves unchanged), or at the coordinates' zero with the root upright for a
-walker without mirror data. The parameters list each number of the walker's ``links``
+The drawing is gaitcore's (``gaitcore.model.drawing``) in mid-stride: both feet on the
+ground :data:`STRIDE` hip heights apart, closest to the standing posture
+(``gaitcore.vhc.gait_design.feet_apart`` from ``standing_configuration``: feet together,
+upright), so that the legs do not hide each other; or at the coordinates' zero with the
+root upright for a walker without mirror data. Each segment is on the stance side, the
+swing side (the links a foot strike swaps, by the walker's mirror data) or the body.
+The parameters list each number of the walker's ``links``
 form with the unit and bounds of its field in :class:`~server.api.schemas.walker.LinkSpec`.
 """
 
@@ -19,7 +22,7 @@ from pydantic import BaseModel
 
 from gaitcore import WALKERS, Walker
 from gaitcore.model.drawing import walker_drawing
-from gaitcore.vhc.gait_design import standing_configuration
+from gaitcore.vhc.gait_design import feet_apart, standing_configuration
 from server.api.schemas.walker import (
     Joint,
     LinkSpec,
@@ -30,6 +33,9 @@ from server.api.schemas.walker import (
     WalkerDescription,
     walker_form,
 )
+
+#: The drawing's step: feet this many hip heights apart, both on the ground.
+STRIDE = 0.4
 
 
 def preset_text(name: str) -> str:
@@ -46,7 +52,11 @@ def posture(walker: Walker, q: list[float] | None = None) -> tuple[np.ndarray, s
                              f"got {len(q)}")
         return np.array(q, dtype=float), "given"
     if walker.mirror is not None:
-        return standing_configuration(walker), "standing"
+        stand = standing_configuration(walker)
+        hip = float(walker.points_world(stand, ("hip",))[0, 1])
+        if hip > 0.0:
+            return feet_apart(walker, STRIDE * hip, stand), "stride"
+        return stand, "standing"
     zero = np.zeros(walker.n)
     zero[0] = math.pi / 2
     return zero, "zero"
@@ -93,15 +103,24 @@ def parameters(form: LinksWalker) -> list[Parameter]:
                     out.append(Parameter(path=f"links[{i}].{field}[{'xy'.index(axis)}]",
                                          value=v, unit=unit, minimum=lo, maximum=hi,
                                          exclusive_minimum=above,
-                                         description=f"{link.name}: {text} ({axis})"))
+                                         description=f"{link.name} {field} {axis}",
+                                         meaning=text))
                 continue
             out.append(Parameter(path=f"links[{i}].{field}", value=value, unit=unit,
                                  minimum=lo, maximum=hi, exclusive_minimum=above,
-                                 description=f"{link.name}: {text}"))
+                                 description=f"{link.name} {field.replace('_', ' ')}",
+                                 meaning=text))
     lo, hi, _, unit, text = _bounds(LinksWalker, "gravity")
     out.append(Parameter(path="gravity", value=form.gravity, unit=unit, minimum=lo,
-                         maximum=hi, description=f"gravitational acceleration {text}"))
+                         maximum=hi, description="gravity", meaning=f"g {text}"))
     return out
+
+
+def _side(walker: Walker, link: int) -> str:
+    """'stance' or 'swing' for a link the foot strike swaps with another, else 'body'."""
+    if walker.mirror is None or walker.mirror[link] == link:
+        return "body"
+    return "stance" if link < walker.mirror[link] else "swing"
 
 
 def _pair(v: np.ndarray) -> tuple[float, float]:
@@ -115,8 +134,9 @@ def describe(walker: Walker, preset: str | None, description: str,
     d = walker_drawing(walker, qq)
     lay = d.layout
     links = walker.links
-    segments = [Segment(link=int(k), label=lay.segment_label[j], start=_pair(d.segment_start[j]),
-                        end=_pair(d.segment_end[j])) for j, k in enumerate(lay.segment_link)]
+    segments = [Segment(link=int(k), label=lay.segment_label[j], side=_side(walker, int(k)),
+                        start=_pair(d.segment_start[j]), end=_pair(d.segment_end[j]))
+                for j, k in enumerate(lay.segment_link)]
     joints = [Joint(link=i, name=links[i].joint_name or links[i].name,
                     position=_pair(d.joints[i]), actuated=bool(links[i].actuated),
                     torque_limit=links[i].torque_limit) for i in range(walker.n)]

@@ -3,7 +3,6 @@ walker form, including hostile URDF documents."""
 
 from __future__ import annotations
 
-import math
 from pathlib import Path
 
 import numpy as np
@@ -14,7 +13,7 @@ from hypothesis import strategies as st
 from gaitcore import WALKERS, CompassGait, as_walker, load_urdf, walker_preset
 from gaitcore.model.drawing import walker_drawing
 from gaitcore.model.presets import rabbit_urdf_path
-from gaitcore.vhc.gait_design import standing_configuration
+from gaitcore.vhc.gait_design import feet_apart, standing_configuration
 from server.api.schemas.walker import MAX_URDF_BYTES, LinksWalker, build_walker
 
 RABBIT_URDF = Path(rabbit_urdf_path()).read_text(encoding="utf-8")
@@ -38,28 +37,36 @@ def presets(client):
     return {p["preset"]: p for p in r.json()}
 
 
-def test_presets_are_gaitcores_walkers_standing(presets):
+def test_presets_are_gaitcores_walkers_in_mid_stride(presets):
     assert list(presets) == list(WALKERS)
     for name, body in presets.items():
         w = walker_preset(name)
         assert body["n"] == w.n and body["total_mass"] == w.total_mass
         assert body["actuated"] == [w.links[i].joint_name for i in w.actuated]
-        assert body["posture_source"] == "standing" and body["can_walk"]
-        q = standing_configuration(w)
+        assert body["posture_source"] == "stride" and body["can_walk"]
+        stand = standing_configuration(w)
+        hip = w.points_world(stand, ("hip",))[0, 1]
+        q = feet_apart(w, 0.4 * hip, stand)
         assert np.allclose(body["posture"], q, atol=1e-12)
         _same_drawing(body, w, q)
 
 
 def test_rabbit_description_has_its_published_numbers(presets):
-    """Torso 12 kg, femurs 6.8 kg, tibias 3.2 kg; 1.425 m tall standing (tibia + femur +
-    torso); the torso's mass bound is the links form's [0, 1e5] kg."""
+    """Torso 12 kg, femurs 6.8 kg, tibias 3.2 kg; in mid-stride both feet on the ground
+    0.4 × 0.8 m apart; the torso's mass bound is the links form's [0, 1e5] kg; tibias and
+    femurs on the two sides, the torso the body."""
     r = presets["rabbit"]
     assert [m["mass"] for m in r["masses"]] == [3.2, 6.8, 12.0, 6.8, 3.2]
-    assert math.isclose(r["height"], 1.425, abs_tol=1e-6)
+    # feet_apart weighs the foot's place against the distance from standing (10 : 0.1),
+    # so the foot lands within a millimetre of its mark.
+    assert np.allclose(r["points"]["swing_foot"], [0.32, 0.0], atol=1e-3)
+    assert [s["side"] for s in r["segments"]] == ["stance", "stance", "body", "swing", "swing"]
+    assert r["height"] < 1.425
     par = {p["path"]: p for p in r["parameters"]}
     assert par["links[2].mass"] == {"path": "links[2].mass", "value": 12.0, "unit": "kg",
                                     "minimum": 0.0, "maximum": 1e5,
-                                    "exclusive_minimum": False, "description": "torso: [kg]"}
+                                    "exclusive_minimum": False, "description": "torso mass",
+                                    "meaning": "[kg]"}
     assert par["links[1].com[1]"]["value"] == -0.29 and par["links[1].com[1]"]["unit"] == "m"
     assert par["gravity"]["value"] == 9.81
     assert par["links[1].torque_limit"]["exclusive_minimum"]
@@ -87,7 +94,8 @@ def test_compass_parameters_with_and_without_kind(client):
     for body in (params, {**params, "kind": "compass"}):
         r = client.post("/api/walkers/describe", json={"model": body})
         assert r.status_code == 200, r.text
-        _same_drawing(r.json(), as_walker(CompassGait.goswami()), [math.pi / 2, -math.pi])
+        assert r.json()["posture_source"] == "stride"
+        _same_drawing(r.json(), as_walker(CompassGait.goswami()), r.json()["posture"])
 
 
 def test_a_given_posture_is_drawn(client):

@@ -214,12 +214,16 @@ class Parameter(BaseModel):
     minimum: float | None = Field(description="lower bound; null: none")
     exclusive_minimum: bool = Field(False, description="the value must exceed minimum")
     maximum: float | None = Field(description="inclusive upper bound; null: none")
-    description: str
+    description: str = Field(description="which number, e.g. 'torso mass'")
+    meaning: str = Field(description="what it is (the field's description)")
 
 
 class Segment(BaseModel):
     link: int
     label: str = Field(description="what the far end is: a child's joint or a named point")
+    side: Literal["stance", "swing", "body"] = Field(
+        description="stance or swing side (links a foot strike swaps), or the body (torso, "
+                    "hip; every link of a walker without mirror data)")
     start: tuple[float, float] = Field(description="world [m]")
     end: tuple[float, float] = Field(description="world [m]")
 
@@ -255,8 +259,9 @@ class WalkerDescription(BaseModel):
                                       "foot [m]")
     can_walk: bool = Field(description="has mirror data: a foot strike can relabel it")
     posture: list[float] = Field(description="the drawing's configuration q [rad]")
-    posture_source: str = Field(description="'standing' (feet together, upright) or 'given' "
-                                            "or 'zero' (the coordinates' zero, root upright)")
+    posture_source: str = Field(description="'stride' (both feet on the ground, apart, close "
+                                            "to standing upright), 'standing', 'given' or "
+                                            "'zero' (the coordinates' zero, root upright)")
     segments: list[Segment]
     joints: list[Joint]
     masses: list[Mass]
