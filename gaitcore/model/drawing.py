@@ -31,6 +31,9 @@ class DrawingLayout:
         segment_end: ``float[s, 2]`` the far end in that link's frame [m] (the near end is
             the link's origin).
         segment_label: what the far end is (a child link's joint or a named point).
+        segment_side: ``"stance"`` or ``"swing"`` for a link the foot strike swaps with
+            another (by the walker's mirror data: the lower index is the stance side),
+            ``"body"`` for a link that is its own image (a torso) or without mirror data.
         joint_link: ``int[j]`` links whose origins are joints (every link; link 0's
             origin is the stance foot's pivot).
         mass_link: ``int[k]`` links with mass > 0; ``mass``, ``inertia`` theirs [kg],
@@ -40,6 +43,7 @@ class DrawingLayout:
     segment_link: np.ndarray
     segment_end: np.ndarray
     segment_label: tuple[str, ...]
+    segment_side: tuple[str, ...]
     joint_link: np.ndarray
     mass_link: np.ndarray
     mass: np.ndarray
@@ -83,6 +87,13 @@ def _outer_ends(ends: list[tuple[np.ndarray, str]]) -> list[tuple[np.ndarray, st
     return [(e, label) for e, label in unique if not covered(e)]
 
 
+def link_side(walker: Walker, link: int) -> str:
+    """``"stance"``, ``"swing"`` or ``"body"`` (see :class:`DrawingLayout`)."""
+    if walker.mirror is None or walker.mirror[link] == link:
+        return "body"
+    return "stance" if link < walker.mirror[link] else "swing"
+
+
 def drawing_layout(walker: Walker) -> DrawingLayout:
     """The segments, joints and masses of ``walker`` (module docstring)."""
     geom = walker.geom
@@ -101,6 +112,7 @@ def drawing_layout(walker: Walker) -> DrawingLayout:
     heavy = np.flatnonzero(geom[:, MASS] > 0.0)
     return DrawingLayout(np.array(links, dtype=np.int64),
                          np.array(ends, dtype=float).reshape(-1, 2), tuple(labels),
+                         tuple(link_side(walker, i) for i in links),
                          np.arange(walker.n, dtype=np.int64), heavy,
                          geom[heavy, MASS].copy(), geom[heavy, INERTIA].copy())
 
@@ -133,4 +145,4 @@ def walker_drawing(walker: Walker, q: np.ndarray,
     )
 
 
-__all__ = ["DrawingLayout", "WalkerDrawing", "drawing_layout", "walker_drawing"]
+__all__ = ["DrawingLayout", "WalkerDrawing", "drawing_layout", "link_side", "walker_drawing"]

@@ -116,13 +116,6 @@ def parameters(form: LinksWalker) -> list[Parameter]:
     return out
 
 
-def _side(walker: Walker, link: int) -> str:
-    """'stance' or 'swing' for a link the foot strike swaps with another, else 'body'."""
-    if walker.mirror is None or walker.mirror[link] == link:
-        return "body"
-    return "stance" if link < walker.mirror[link] else "swing"
-
-
 def _pair(v: np.ndarray) -> tuple[float, float]:
     return float(v[0]), float(v[1])
 
@@ -134,7 +127,7 @@ def describe(walker: Walker, preset: str | None, description: str,
     d = walker_drawing(walker, qq)
     lay = d.layout
     links = walker.links
-    segments = [Segment(link=int(k), label=lay.segment_label[j], side=_side(walker, int(k)),
+    segments = [Segment(link=int(k), label=lay.segment_label[j], side=lay.segment_side[j],
                         start=_pair(d.segment_start[j]), end=_pair(d.segment_end[j]))
                 for j, k in enumerate(lay.segment_link)]
     joints = [Joint(link=i, name=links[i].joint_name or links[i].name,

@@ -73,6 +73,15 @@ def test_rabbit_standing_height_is_the_published_sum():
     assert lengths == [0.4, 0.4, 0.4, 0.4, 0.625]
 
 
+def test_sides_follow_the_mirror():
+    """RABBIT: tibia and femur on each side, the torso its own image; the compass gait's
+    two legs; no mirror data, every link the body."""
+    assert drawing_layout(walker_preset("rabbit")).segment_side == (
+        "stance", "stance", "body", "swing", "swing")
+    assert drawing_layout(walker_preset("goswami")).segment_side == ("stance", "swing")
+    assert set(drawing_layout(random_tree_walker(3)).segment_side) == {"body"}
+
+
 def test_any_tree_is_drawn():
     """A branched random tree: one or more segments a link, each link's origin a joint."""
     w = random_tree_walker(3)
