@@ -118,9 +118,11 @@ def drawing_layout(walker: Walker) -> DrawingLayout:
 
 
 def walker_drawing(walker: Walker, q: np.ndarray,
-                   stance_foot: np.ndarray | tuple[float, float] = (0.0, 0.0)) -> WalkerDrawing:
-    """The picture of ``walker`` at ``q (..., n)`` with its stance foot at ``stance_foot``."""
-    layout = drawing_layout(walker)
+                   stance_foot: np.ndarray | tuple[float, float] = (0.0, 0.0),
+                   layout: DrawingLayout | None = None) -> WalkerDrawing:
+    """The picture of ``walker`` at ``q (..., n)`` with its stance foot at ``stance_foot``
+    (``layout``: :func:`drawing_layout`'s, when already at hand)."""
+    layout = drawing_layout(walker) if layout is None else layout
     q = np.asarray(q, dtype=float)
     if q.ndim == 0 or q.shape[-1] != walker.n or not np.all(np.isfinite(q)):
         raise ValueError(f"q must be finite with {walker.n} entries (last axis), got shape "

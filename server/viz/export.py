@@ -63,7 +63,7 @@ class Exporter:
         """Record ``track`` and hand the serializer to ``finish`` before the scene is
         removed (a removal recorded at the end would blank the last frame)."""
         times = frame_times(track.t0, track.t1, fps)
-        l = track.walk.model.leg_length
+        l = track.leg_length
         with self._lock:
             server = self._ensure()
             server.scene.reset()

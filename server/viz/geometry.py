@@ -1,10 +1,15 @@
-"""Static geometry of a shown walk: terrain solids and the hip trail (numpy only).
+"""Geometry of a shown walk: terrain solids, the hip trail, any walker's links (numpy only).
 
 The terrain is drawn from the same :class:`gaitcore.Terrain` object the physics used:
 piecewise-flat kinds become boxes (one per block or stone, the stones standing on a pit
 floor), continuous profiles (slopes, polylines) become the profile extruded in depth.
 Positions are viewer coordinates (see :mod:`server.viz.poses`: x forward, y up, z out of
 the page); the terrain spans ``z ∈ [−depth/2, depth/2]``.
+
+A walker other than the compass gait is drawn from gaitcore's drawing of it
+(``gaitcore.walker_drawing``): each link segment a capsule whose frame sits at the
+segment's start with local +z along it, each link's mass a sphere at its centre of mass;
+the stance side a little in front, the swing side a little behind the plane.
 """
 
 from __future__ import annotations
@@ -13,8 +18,13 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from gaitcore.model.drawing import DrawingLayout, link_side, walker_drawing
+from gaitcore.model.walker import Walker
 from gaitcore.terrain.profiles import Blocks, Flat, Polyline, Slope, SteppingStones, Terrain
-from server.viz.poses import to_viewer
+from server.viz.poses import Transform, to_viewer, z_to_direction
+
+#: Depth (viewer z) of a walker's links by side [fraction of its scale length].
+SIDE_DEPTH = {"stance": 0.03, "swing": -0.03, "body": 0.0}
 
 
 @dataclass(frozen=True, eq=False)
@@ -137,4 +147,35 @@ def trail_chunks(t: np.ndarray, hip: np.ndarray, chunk: float) -> list[TrailChun
         if b > a:
             seg = np.stack([pts[a:b], pts[a + 1:b + 1]], axis=1)
             out.append(TrailChunk(float(t[b]), seg.astype(np.float32)))
+    return out
+
+
+def segment_name(j: int) -> str:
+    return f"segment_{j:02d}"
+
+
+def mass_name(j: int) -> str:
+    return f"mass_{j:02d}"
+
+
+def segment_lengths(layout: DrawingLayout) -> np.ndarray:
+    """Length of each drawn segment [m] (rigid: the same at every configuration)."""
+    return np.linalg.norm(layout.segment_end, axis=-1)
+
+
+def walker_poses(walker: Walker, layout: DrawingLayout, q: np.ndarray,
+                 stance_foot: np.ndarray, scale: float) -> dict[str, Transform]:
+    """Poses of every segment frame, every mass sphere and the hip, ``(..., 3)`` and
+    ``(..., 4)``, of ``walker`` at ``q (..., n)`` with the stance foot at ``stance_foot``."""
+    d = walker_drawing(walker, q, stance_foot, layout)
+    start, end = d.segment_start, d.segment_end
+    angle = np.arctan2(end[..., 1] - start[..., 1], end[..., 0] - start[..., 0])
+    still = np.broadcast_to([1.0, 0.0, 0.0, 0.0], (*np.shape(q)[:-1], 4)).copy()
+    out = {segment_name(j): Transform(to_viewer(start[..., j, :], SIDE_DEPTH[side] * scale),
+                                      z_to_direction(angle[..., j]))
+           for j, side in enumerate(layout.segment_side)}
+    for j, k in enumerate(layout.mass_link):
+        depth = SIDE_DEPTH[link_side(walker, int(k))] * scale
+        out[mass_name(j)] = Transform(to_viewer(d.masses[..., j, :], depth), still)
+    out["hip"] = Transform(to_viewer(d.points["hip"]), still)
     return out

@@ -190,7 +190,7 @@ class ClientView:
         cam = self.client.camera
         if track is None or cam.update_timestamp == 0.0:  # no camera report yet
             return
-        l = track.walk.model.leg_length
+        l = track.leg_length
         if reset or self._offset is None:
             self._offset = camera_offset(l)
         target = camera_target(state.transforms["hip"].position[:2], l)

@@ -10,18 +10,36 @@ Scene tree (stable names; everything under ``/world`` so one removal clears a wa
     /world/walker/swing_leg      frame at the swing foot (orange leg)
     /world/walker/hip            the hip mass
 
+Any other walker has, instead of the three walker nodes, one capsule per link segment and
+one sphere per link mass (:func:`server.viz.geometry.walker_poses`)::
+
+    /world/walker/segment_00 …   frame at the segment's start, +z along it (a capsule)
+    /world/walker/mass_00 …      a link's mass at its centre of mass
+
 Colours follow the *role*, not the physical leg: at each impact the blue leg becomes the
-one that just landed. Mass spheres have radius ∝ mass^(1/3) (:func:`poses.mass_radius`).
+one that just landed (a walker's stance-side links blue, swing-side orange, the body
+slate). Mass spheres have radius ∝ mass^(1/3) (:func:`poses.mass_radius`).
 """
 
 from __future__ import annotations
 
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 
 import numpy as np
 import viser
 
-from server.viz.geometry import Box, Prism, terrain_solids, trail_chunks, view_extent
+from gaitcore.model.compass import CompassGait
+from server.viz.geometry import (
+    Box,
+    Prism,
+    mass_name,
+    segment_lengths,
+    segment_name,
+    terrain_solids,
+    trail_chunks,
+    view_extent,
+)
 from server.viz.poses import SCENE_UP, mass_radius
 from server.viz.track import State, Track
 
@@ -33,9 +51,11 @@ PIT_COLOR = (92, 76, 60)
 PLAN_COLOR = (0, 190, 200)
 IMPACT_COLOR = (220, 30, 40)
 TRAIL_COLOR = (140, 60, 190)
+BODY_COLOR = (95, 95, 110)
+SIDE_COLOR = {"stance": STANCE_COLOR, "swing": SWING_COLOR, "body": BODY_COLOR}
 
 ROOT = "/world"
-#: The nodes a frame update moves.
+#: The nodes a frame update moves for the compass gait (any other walker: its segments and masses).
 MOVING = ("stance_leg", "swing_leg", "hip")
 
 
@@ -50,9 +70,9 @@ class WalkScene:
 
     track: Track
     root: viser.FrameHandle
-    walker: dict[str, viser.SceneNodeHandle]
-    impacts: list[viser.SceneNodeHandle]
-    trail: list[tuple[float, viser.SceneNodeHandle]]
+    walker: Mapping[str, viser.SceneNodeHandle]
+    impacts: Sequence[viser.SceneNodeHandle]
+    trail: Sequence[tuple[float, viser.SceneNodeHandle]]
     _impacts_shown: int = 0
     _trail_shown: int = 0
 
@@ -61,11 +81,10 @@ class WalkScene:
 
         Call inside ``client.atomic()``; only changed poses and visibilities are sent.
         """
-        for name in MOVING:
+        for name, handle in self.walker.items():
             tf = state.transforms[name]
-            handle = self.walker[name]
             handle.position = tf.position
-            if name != "hip":
+            if name != "hip" and not name.startswith("mass_"):
                 handle.wxyz = tf.wxyz
         n_imp = self.track.impacts_before(state.t)
         if n_imp != self._impacts_shown:
@@ -96,6 +115,7 @@ def _add_solid(scene: viser.SceneApi, name: str, solid: Box | Prism) -> None:
 def _add_leg(scene: viser.SceneApi, name: str, track: Track, color: tuple[int, int, int]
              ) -> viser.FrameHandle:
     m = track.walk.model
+    assert isinstance(m, CompassGait)
     l, r = m.leg_length, 0.025 * m.leg_length
     frame = scene.add_frame(name, show_axes=False)
     scene.add_cylinder(f"{name}/rod", radius=r, height=l, color=color,
@@ -106,11 +126,33 @@ def _add_leg(scene: viser.SceneApi, name: str, track: Track, color: tuple[int, i
     return frame
 
 
+def _add_links(scene: viser.SceneApi, track: Track) -> dict[str, viser.SceneNodeHandle]:
+    """Capsules for a walker's segments and spheres for its masses (module docstring)."""
+    layout, l = track.layout, track.leg_length
+    assert layout is not None
+    r = 0.025 * l
+    nodes: dict[str, viser.SceneNodeHandle] = {}
+    for j, (side, length) in enumerate(zip(layout.segment_side, segment_lengths(layout),
+                                           strict=True)):
+        name, color = f"{ROOT}/walker/{segment_name(j)}", SIDE_COLOR[side]
+        nodes[segment_name(j)] = scene.add_frame(name, show_axes=False)
+        scene.add_cylinder(f"{name}/rod", radius=r, height=float(length), color=color,
+                           position=(0.0, 0.0, float(length) / 2))
+        scene.add_icosphere(f"{name}/start", radius=r, color=color)
+        scene.add_icosphere(f"{name}/end", radius=r, color=color,
+                            position=(0.0, 0.0, float(length)))
+    for j, mass in enumerate(layout.mass):
+        nodes[mass_name(j)] = scene.add_icosphere(
+            f"{ROOT}/walker/{mass_name(j)}", radius=max(mass_radius(float(mass), l), r),
+            color=MASS_COLOR)
+    return nodes
+
+
 def build_scene(scene: viser.SceneApi, track: Track) -> WalkScene:
     """Add a walk's nodes to ``scene`` (a client's or a server's) and pose them at t0."""
     w, m = track.walk, track.walk.model
-    l = m.leg_length
-    scene.set_up_direction(SCENE_UP)
+    l = track.leg_length
+    scene.set_up_direction(SCENE_UP)  # type: ignore[arg-type]  # "+y", a literal of viser's
     root = scene.add_frame(ROOT, show_axes=False)
     xs = np.concatenate([w.stance_foot[:, 0], track.hip[:, 0], w.planned_footholds[:, 0]])
     x_min, x_max = view_extent(xs, l)
@@ -128,13 +170,18 @@ def build_scene(scene: viser.SceneApi, track: Track) -> WalkScene:
                                                TRAIL_COLOR, thickness=0.012 * l,
                                                visible=False))
              for k, c in enumerate(trail_chunks(w.t, track.hip, chunk))]
-    hip_r = mass_radius(m.hip_mass, l)
-    walker = {
-        "stance_leg": _add_leg(scene, f"{ROOT}/walker/stance_leg", track, STANCE_COLOR),
-        "swing_leg": _add_leg(scene, f"{ROOT}/walker/swing_leg", track, SWING_COLOR),
-        "hip": scene.add_icosphere(f"{ROOT}/walker/hip", radius=max(hip_r, 0.035 * l),
-                                   color=MASS_COLOR if hip_r > 0 else (150, 150, 150)),
-    }
+    walker: Mapping[str, viser.SceneNodeHandle]
+    if track.layout is not None:
+        walker = _add_links(scene, track)
+    else:
+        assert isinstance(m, CompassGait)
+        hip_r = mass_radius(m.hip_mass, l)
+        walker = {
+            "stance_leg": _add_leg(scene, f"{ROOT}/walker/stance_leg", track, STANCE_COLOR),
+            "swing_leg": _add_leg(scene, f"{ROOT}/walker/swing_leg", track, SWING_COLOR),
+            "hip": scene.add_icosphere(f"{ROOT}/walker/hip", radius=max(hip_r, 0.035 * l),
+                                       color=MASS_COLOR if hip_r > 0 else (150, 150, 150)),
+        }
     out = WalkScene(track=track, root=root, walker=walker, impacts=impacts, trail=trail)
     out.apply(track.state(track.t0))
     return out

@@ -16,7 +16,10 @@ from typing import Any
 import numpy as np
 
 from gaitcore.model.compass import CompassGait
+from gaitcore.model.drawing import DrawingLayout, drawing_layout
+from gaitcore.model.walker import Walker
 from gaitcore.terrain.profiles import Terrain
+from server.viz.geometry import walker_poses
 from server.viz.poses import Transform, walker_transforms
 
 #: Number of steps overlaid in the phase portrait (the current one and the previous ones).
@@ -39,7 +42,7 @@ class Walk:
     stance_foot: np.ndarray
     energy: np.ndarray
     terrain: Terrain
-    model: CompassGait
+    model: CompassGait | Walker
     planned_footholds: np.ndarray
     status: str
     message: str
@@ -59,7 +62,8 @@ def _array(result: Any, name: str, shape_tail: tuple[int, ...]) -> np.ndarray:
     return arr
 
 
-def walk_from(result: Any, terrain: Terrain | None = None, model: CompassGait | None = None,
+def walk_from(result: Any, terrain: Terrain | None = None,
+              model: CompassGait | Walker | None = None,
               footholds: np.ndarray | None = None, title: str | None = None) -> Walk:
     """Normalise a simulation (or an object holding one) into a :class:`Walk`.
 
@@ -79,11 +83,13 @@ def walk_from(result: Any, terrain: Terrain | None = None, model: CompassGait | 
         result = result.simulation
     if not isinstance(terrain, Terrain):
         raise ValueError(f"terrain must be a gaitcore Terrain, got {type(terrain).__name__}")
-    if not isinstance(model, CompassGait):
-        raise ValueError(f"model must be a gaitcore CompassGait, got {type(model).__name__}")
+    if not isinstance(model, (CompassGait, Walker)):
+        raise ValueError(f"model must be a gaitcore CompassGait or Walker, got "
+                         f"{type(model).__name__}")
     t = _array(result, "t", ())
     n = t.size
-    arrays = {"q": _array(result, "q", (2,)), "dq": _array(result, "dq", (2,)),
+    dof = 2 if isinstance(model, CompassGait) else model.n
+    arrays = {"q": _array(result, "q", (dof,)), "dq": _array(result, "dq", (dof,)),
               "stance_foot": _array(result, "stance_foot", (2,)),
               "energy": _array(result, "energy", ()), "step": _array(result, "step", ())}
     if n < 1 or any(a.shape[0] != n for a in arrays.values()):
@@ -123,7 +129,17 @@ class Track:
         self.walk = walk
         w = walk
         self.t0, self.t1 = float(w.t[0]), float(w.t[-1])
-        self.hip = w.model.points(w.q, w.stance_foot)["hip"]
+        #: A walker other than the compass gait is drawn link by link (its layout).
+        self.layout: DrawingLayout | None = None
+        if isinstance(w.model, CompassGait):
+            self.hip = w.model.points(w.q, w.stance_foot)["hip"]
+            #: The walker's size [m]: scales the scene, the camera and the markers.
+            self.leg_length = w.model.leg_length
+        else:
+            self.layout = drawing_layout(w.model)
+            self.hip = w.model.points_world(w.q, ("hip",), w.stance_foot)[:, 0, :]
+            reach = float(np.linalg.norm(self.hip[0] - w.stance_foot[0]))
+            self.leg_length = reach if reach > 1e-6 else 1.0
         jumps = np.flatnonzero(np.diff(w.step) > 0) + 1
         #: Post-impact sample indices; the impact time and the new stance foot.
         self.impact_index = jumps
@@ -159,8 +175,14 @@ class Track:
             dq = dq + s * (w.dq[i + 1] - dq)
             e = e + s * (float(w.energy[i + 1]) - e)
         foot = w.stance_foot[i]
+        if self.layout is None:
+            assert isinstance(w.model, CompassGait)
+            poses = walker_transforms(w.model, q, foot)
+        else:
+            assert isinstance(w.model, Walker)
+            poses = walker_poses(w.model, self.layout, q, foot, self.leg_length)
         return State(t=t, index=i, step=int(w.step[i]), q=q, dq=dq, stance_foot=foot,
-                     energy=e, transforms=walker_transforms(w.model, q, foot))
+                     energy=e, transforms=poses)
 
     def impacts_before(self, t: float) -> int:
         """How many impacts have happened at time ``t``."""
