@@ -116,7 +116,9 @@ def add_commands(sub: argparse._SubParsersAction, epilog: str) -> None:
                    "(with a <walker> element naming its stance foot, points and mirror)")
     g.add_argument("--speed", type=float, metavar="M/S", help="average speed (default 0.75)")
     g.add_argument("--step-length", type=float, metavar="M", help="step length [m]")
-    g.add_argument("--cost", choices=("torque²", "cost_of_transport"))
+    g.add_argument("--cost", choices=("torque²", "cost_of_transport"),
+                   help="torque²: ∫Σu² dt / L [N²·m·s] (default); cost_of_transport: "
+                        "∫Σ|u q̇| dt / (m g L) [–]")
     g.add_argument("--mu", type=float, help="friction coefficient (default 0.6)")
     g.add_argument("--torque-limit", type=float, metavar="NM", help="|u| bound [N·m]")
     g.add_argument("--clearance", type=float, metavar="M",
