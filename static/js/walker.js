@@ -6,8 +6,8 @@
 import * as api from "./api.js";
 import { el, fmt, setStatus } from "./dom.js";
 
-/** The 3D view's colours: stance side blue, swing side orange, the body purple. */
-const SIDE_COLORS = { stance: "#1f54c8", swing: "#f58518", body: "#8c3cbe" };
+/** The 3D view's colours: stance side blue, swing side orange, the body slate. */
+const SIDE_COLORS = { stance: "#1f54c8", swing: "#f58518", body: "#5f5f6e" };
 const UPLOAD = "__urdf__";
 /** Largest URDF sent [bytes]: the server's cap (256 KiB). */
 export const MAX_URDF_BYTES = 256 * 1024;
@@ -76,6 +76,7 @@ export class WalkerPanel extends EventTarget {
     this.fileLabel = el("label", { class: "button secondary", for: "walker-urdf", text: "Upload URDF…" });
     this.text = el("p", { id: "walker-text", class: "hint" });
     this.canvas = el("canvas", { id: "walker-canvas", width: 360, height: 360, role: "img",
+                                 style: "max-width: 100%; height: auto",
                                  "aria-label": "The walker drawn to scale" });
     this.summary = el("dl", { class: "readout", id: "walker-summary" });
     this.status = el("p", { class: "status", id: "walker-status", role: "status", hidden: true });

@@ -4,7 +4,7 @@ with the server's reason."""
 
 import pytest
 
-from tests.ui_helpers import chromium, open_page, shot, wait_for
+from tests.ui_helpers import chromium, open_page, phone_shot, shot, wait_for
 from tests.viz_helpers import hue_counts
 
 if chromium() is None:
@@ -65,5 +65,6 @@ def test_pick_rabbit_and_find_a_gait(browser, server, tmp_path):
         assert page.get_attribute("#walker-canvas", "data-walker") == "rabbit"
         # The only console line: the browser's note of the refused upload's 422.
         assert [e for e in rec.errors if "status of 422" not in e] == [], rec.errors
+        phone_shot(page, "walkers_phone.png")  # nothing sticks out sideways
     finally:
         page.close()
