@@ -3,6 +3,7 @@ walker form, including hostile URDF documents."""
 
 from __future__ import annotations
 
+import re
 from pathlib import Path
 
 import numpy as np
@@ -208,3 +209,76 @@ def test_malformed_specs_are_422_naming_the_field(client, model, loc):
 def test_fuzzed_urdf_text_is_never_a_5xx(client, text):
     r = client.post("/api/walkers/describe", json={"model": {"kind": "urdf", "urdf": text}})
     assert r.status_code in (200, 422), r.text
+
+
+URDF_TAGS = ("link", "joint", "inertial", "mass", "inertia", "origin", "axis", "parent",
+             "child", "limit", "walker", "point", "mirror", "armature", "transmission")
+URDF_ATTRS = ("name", "type", "link", "value", "xyz", "rpy", "ixx", "iyy", "izz", "effort",
+              "image", "stance_link", "stance_xyz", "gravity", "offset", "joint")
+ATTR_VALUES = st.one_of(st.sampled_from(["a", "b", "revolute", "continuous", "fixed",
+                                         "0 0 1", "1 0 0", "0 0 0.4", "nan", "1e308", "-1",
+                                         "", "0 1"]),
+                        st.floats(allow_nan=True).map(str))
+
+
+def _element(children):
+    attrs = st.dictionaries(st.sampled_from(URDF_ATTRS), ATTR_VALUES, max_size=4)
+    kids = st.just([]) if children is None else st.lists(children, max_size=4)
+    return st.tuples(st.sampled_from(URDF_TAGS), attrs, kids)
+
+
+def _xml(node) -> str:
+    from xml.sax.saxutils import quoteattr
+
+    tag, attrs, kids = node
+    inner = "".join(_xml(k) for k in kids)
+    text = " ".join(f"{k}={quoteattr(v)}" for k, v in attrs.items())
+    return f"<{tag} {text}>{inner}</{tag}>"
+
+
+ELEMENTS = st.recursive(_element(None), _element, max_leaves=12)
+
+
+@settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.too_slow,
+                                                                  HealthCheck.function_scoped_fixture])
+@given(st.lists(ELEMENTS, max_size=6))
+def test_fuzzed_urdf_structure_is_200_or_422(client, elements):
+    """Random robots from URDF's own vocabulary (names, types, numbers, nan, 1e308, missing
+    parts): gaitcore's parser answers each with a walker or a sentence, never a crash."""
+    text = "<robot name='r'>" + "".join(_xml(e) for e in elements) + "</robot>"
+    r = client.post("/api/walkers/describe", json={"model": {"kind": "urdf", "urdf": text}})
+    assert r.status_code in (200, 422), (r.status_code, r.text, text)
+
+
+RABBIT_VALUES = list(re.finditer(r'="([^"]*)"', RABBIT_URDF))
+
+
+@settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.too_slow,
+                                                                  HealthCheck.function_scoped_fixture])
+@given(st.lists(st.tuples(st.integers(0, len(RABBIT_VALUES) - 1), ATTR_VALUES), min_size=1,
+                max_size=4))
+def test_mutated_rabbit_urdfs_are_200_or_422(client, edits):
+    """RABBIT's URDF with a few attribute values replaced (a link's name, an axis, a mass,
+    nan, 1e308, an empty string): still a walker, or a sentence, never a crash."""
+    text = RABBIT_URDF
+    for index, value in sorted(edits, reverse=True):
+        m = RABBIT_VALUES[index]
+        text = text[:m.start(1)] + value.replace('"', "") + text[m.end(1):]
+    r = client.post("/api/walkers/describe", json={"model": {"kind": "urdf", "urdf": text}})
+    assert r.status_code in (200, 422), (r.status_code, r.text, edits)
+
+
+def test_walkers_beyond_the_forms_bounds_are_described_as_they_are(client):
+    """What gaitcore accepts is described even where the links form's bounds are tighter
+    (a URDF's 101 m/s² gravity; a compass stance link lumping a 1e4 kg leg and a 1e5 kg
+    hip): the form holds the walker's numbers; sent back, its bounds apply (422)."""
+    heavy = RABBIT_URDF.replace('gravity="9.81"', 'gravity="101"')
+    r = client.post("/api/walkers/describe", json={"model": {"kind": "urdf", "urdf": heavy}})
+    assert r.status_code == 200, r.text
+    assert r.json()["gravity"] == 101.0 and r.json()["form"]["gravity"] == 101.0
+    r = client.post("/api/walkers/describe", json={"model": r.json()["form"]})
+    assert r.status_code == 422 and r.json()["detail"][0]["loc"][-1] == "gravity"
+    params = {**CompassGait.goswami().to_dict(), "leg_mass": 1e4, "hip_mass": 1e5}
+    r = client.post("/api/walkers/describe", json={"model": params})
+    assert r.status_code == 200, r.text
+    assert r.json()["masses"][0]["mass"] == 1.1e5

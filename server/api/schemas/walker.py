@@ -189,19 +189,23 @@ def build_walker(spec: str | CompassWalker | LinksWalker | UrdfWalker) -> Walker
 
 
 def walker_form(walker: Walker) -> LinksWalker:
-    """The ``links`` form of any walker: building it gives the same walker."""
-    links = [LinkSpec(name=k.name, parent=k.parent, com=list(k.com), mass=k.mass,
-                      inertia=k.inertia, joint=list(k.joint), joint_offset=k.joint_offset,
-                      armature=k.armature, actuated=bool(k.actuated),
-                      torque_limit=k.torque_limit, joint_name=k.joint_name)
-             for k in walker.links]
-    points = {name: PointSpec(link=k, x=x, y=y) for name, (k, x, y) in walker.points.items()
-              if name != "stance_foot"}
-    return LinksWalker(kind="links", name=walker.name, links=links, points=points,
-                       gravity=walker.gravity,
-                       mirror=None if walker.mirror is None else list(walker.mirror),
-                       mirror_offset=None if walker.mirror_offset is None
-                       else list(walker.mirror_offset))
+    """The ``links`` form of any walker: building it gives the same walker.
+
+    Not validated against the form's bounds: a walker gaitcore accepted (from a URDF, or
+    compass parameters whose lumped link is heavier than one link may be) is described
+    as it is; sent back as input, the form's bounds apply.
+    """
+    links = [LinkSpec.model_construct(
+        name=k.name, parent=k.parent, com=list(k.com), mass=k.mass, inertia=k.inertia,
+        joint=list(k.joint), joint_offset=k.joint_offset, armature=k.armature,
+        actuated=bool(k.actuated), torque_limit=k.torque_limit, joint_name=k.joint_name)
+        for k in walker.links]
+    points = {name: PointSpec.model_construct(link=k, x=x, y=y)
+              for name, (k, x, y) in walker.points.items() if name != "stance_foot"}
+    return LinksWalker.model_construct(
+        kind="links", name=walker.name, links=links, points=points, gravity=walker.gravity,
+        mirror=None if walker.mirror is None else list(walker.mirror),
+        mirror_offset=None if walker.mirror_offset is None else list(walker.mirror_offset))
 
 
 class Parameter(BaseModel):
