@@ -143,3 +143,31 @@ def test_walkers_that_cannot_have_a_gait_are_422_saying_why(client):
     r = client.post("/api/gaits/optimize",
                     json={"model": {"kind": "urdf", "urdf": "<robot name='r'/>"}})
     assert r.status_code == 422 and "urdf" in r.json()["message"]
+
+
+CASES = {
+    "rabbit": ({"speed": 0.75, "limits": {"mu": 0.6, "min_clearance": 0.1,
+                                          "torque_limit": 150.0}},
+               dict(speed=0.75), GaitLimits(mu=0.6, min_clearance=0.1, torque_limits=150.0)),
+}
+# Not the three-link walker at 0.5 m/s: its search ends optimal or infeasible depending on
+# how BLAS rounds (one thread in a worker: infeasible; several here: optimal).
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("name", sorted(CASES))
+def test_a_walker_with_more_links_gets_gaitcores_gait(client, name):
+    """RABBIT (four motors): the job's optimum is gaitcore's (tolerances as for the compass
+    gait: another process's BLAS rounding)."""
+    body, kw, limits = CASES[name]
+    _, _, final = _run(client, {"model": name, **body})
+    result = _result(client, final)
+    direct = optimize_gait(walker_preset(name), limits=limits, **kw)
+    assert result["status"] == direct.status.value == "optimal"
+    assert math.isclose(result["cost"], direct.cost, rel_tol=1e-6)
+    assert math.isclose(result["speed"], kw["speed"], rel_tol=1e-4)
+    assert result["binding"] == list(direct.binding)
+    m = len(walker_preset(name).actuated)
+    assert np.shape(result["constraint"]["coefficients"]) == (m, kw.get("degree", 5) + 1)
+    assert np.allclose(result["constraint"]["coefficients"], direct.constraint.coefficients,
+                       rtol=0, atol=1e-5)
