@@ -73,6 +73,11 @@ job). A stored walk or execution plays in the live 3D view (`POST /api/viz/show`
 at the `url` of `GET /api/viz`) or downloads as a recording
 (`GET /api/viz/export/{id}.viser|.html`).
 
+Any walker: `GET /api/walkers` describes the presets (links, motors, masses, parameters
+with units and bounds, a drawing), `POST /api/walkers/describe` any walker (a preset name,
+compass parameters, links or a URDF document), and `POST /api/gaits/optimize` finds an
+optimal periodic gait of one for a speed (a job).
+
 Analysis at scale, each a job: `POST /api/analysis/bifurcation` (the passive gait's
 period-doubling diagram over a range of slopes), `POST /api/analysis/basin` (the basin of
 attraction of a limit cycle on a grid of post-impact rates) and
