@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import Literal
 
 import numpy as np
 
@@ -20,6 +21,9 @@ from gaitcore.model import rigid_body as rb
 from gaitcore.model.compass import seed_to_world
 from gaitcore.model.kernels import CX, CY, INERTIA, JX, JY, MASS
 from gaitcore.model.walker import Walker
+
+#: Which side of the walker a link is on (see :class:`DrawingLayout`).
+Side = Literal["stance", "swing", "body"]
 
 
 @dataclass(frozen=True, eq=False)
@@ -43,7 +47,7 @@ class DrawingLayout:
     segment_link: np.ndarray
     segment_end: np.ndarray
     segment_label: tuple[str, ...]
-    segment_side: tuple[str, ...]
+    segment_side: tuple[Side, ...]
     joint_link: np.ndarray
     mass_link: np.ndarray
     mass: np.ndarray
@@ -87,7 +91,7 @@ def _outer_ends(ends: list[tuple[np.ndarray, str]]) -> list[tuple[np.ndarray, st
     return [(e, label) for e, label in unique if not covered(e)]
 
 
-def link_side(walker: Walker, link: int) -> str:
+def link_side(walker: Walker, link: int) -> Side:
     """``"stance"``, ``"swing"`` or ``"body"`` (see :class:`DrawingLayout`)."""
     if walker.mirror is None or walker.mirror[link] == link:
         return "body"
@@ -97,7 +101,9 @@ def link_side(walker: Walker, link: int) -> str:
 def drawing_layout(walker: Walker) -> DrawingLayout:
     """The segments, joints and masses of ``walker`` (module docstring)."""
     geom = walker.geom
-    links, labels, ends = [], [], []
+    links: list[int] = []
+    labels: list[str] = []
+    ends: list[np.ndarray] = []
     for i, link in enumerate(walker.links):
         carried = [(geom[c, [JX, JY]], walker.links[c].joint_name or walker.links[c].name)
                    for c in range(walker.n) if walker.links[c].parent == i]

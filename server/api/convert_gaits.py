@@ -26,9 +26,12 @@ def optimize_result(gait: OptimalGait, walker_name: str, cost: str, result_id: s
         theta_plus=float(vc.theta_plus), theta_minus=float(vc.theta_minus),
         degree=int(np.asarray(vc.coefficients).shape[1] - 1),
         coefficients=np.asarray(vc.coefficients).tolist())
+    # The status and cost names are the core's strings; the result's Literals check them.
+    status: Any = gait.status.value
+    cost_name: Any = cost
     return OptimizeResult(
-        result_id=result_id, status=gait.status.value, reason=gait.reason,  # type: ignore[arg-type]
-        walker=walker_name, cost_name=cost, cost=_number(gait.cost),  # type: ignore[arg-type]
+        result_id=result_id, status=status, reason=gait.reason,
+        walker=walker_name, cost_name=cost_name, cost=_number(gait.cost),
         cost_unit=COST_UNITS[cost], speed=_number(gait.speed),
         step_length=_number(gait.step_length), period=_number(gait.period),
         z_star=_number(gait.z_star), multiplier=_number(gait.multiplier),

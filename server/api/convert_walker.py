@@ -112,7 +112,8 @@ def parameters(form: LinksWalker) -> list[Parameter]:
                                  meaning=text))
     lo, hi, _, unit, text = _bounds(LinksWalker, "gravity")
     out.append(Parameter(path="gravity", value=form.gravity, unit=unit, minimum=lo,
-                         maximum=hi, description="gravity", meaning=f"g {text}"))
+                         maximum=hi, exclusive_minimum=False, description="gravity",
+                         meaning=f"g {text}"))
     return out
 
 

@@ -152,7 +152,7 @@ def build_scene(scene: viser.SceneApi, track: Track) -> WalkScene:
     """Add a walk's nodes to ``scene`` (a client's or a server's) and pose them at t0."""
     w, m = track.walk, track.walk.model
     l = track.leg_length
-    scene.set_up_direction(SCENE_UP)  # type: ignore[arg-type]  # "+y", a literal of viser's
+    scene.set_up_direction(SCENE_UP)
     root = scene.add_frame(ROOT, show_axes=False)
     xs = np.concatenate([w.stance_foot[:, 0], track.hip[:, 0], w.planned_footholds[:, 0]])
     x_min, x_max = view_extent(xs, l)

@@ -13,12 +13,12 @@ becomes a 422 naming the element.
 
 from __future__ import annotations
 
-from typing import Annotated, Any, Literal
+from typing import Annotated, Any, Literal, TypeVar
 
 from pydantic import BaseModel, Discriminator, Field, Tag, model_validator
 
 from gaitcore import CompassGait, Link, Walker, as_walker, load_urdf, walker_preset
-from server.api.schemas.common import Angle, ModelParameters, Request, fixed
+from server.api.schemas.common import Angle, ModelParameters, Request
 
 #: Largest URDF document accepted over HTTP [bytes] (a planar walker's is a few kB).
 MAX_URDF_BYTES = 256 * 1024
@@ -30,6 +30,10 @@ WalkerPresetName = Literal["seed", "goswami", "heavy_hip", "three_link", "rabbit
 
 Length = Annotated[float, Field(ge=-100.0, le=100.0, description="[m]")]
 Name = Annotated[str, Field(min_length=1, max_length=64)]
+_T = TypeVar("_T")
+#: JSON arrays of exactly two and three items (requests are strict: lists, not tuples).
+Pair = Annotated[list[_T], Field(min_length=2, max_length=2)]
+Triple = Annotated[list[_T], Field(min_length=3, max_length=3)]
 
 
 def _unit(unit: str) -> dict[str, Any]:
@@ -41,7 +45,7 @@ class CompassWalker(ModelParameters):
 
     kind: Literal["compass"] = "compass"
 
-    def build(self) -> CompassGait:  # type: ignore[override]
+    def build(self) -> CompassGait:
         return CompassGait(**self.model_dump(exclude={"kind"}))
 
 
@@ -52,12 +56,12 @@ class LinkSpec(Request):
     parent: int = Field(ge=-1, le=MAX_LINKS - 1,
                         description="index of the parent link; -1 for link 0, the root "
                                     "pivoting on the stance foot")
-    com: fixed(Length, 2) = Field(  # type: ignore[valid-type]
+    com: Pair[Length] = Field(
         description="centre of mass in the link's frame [m]", json_schema_extra=_unit("m"))
     mass: float = Field(ge=0.0, le=1e5, description="[kg]", json_schema_extra=_unit("kg"))
     inertia: float = Field(ge=0.0, le=1e5, description="about the centre of mass [kg·m²]",
                            json_schema_extra=_unit("kg·m²"))
-    joint: fixed(Length, 2) = Field(  # type: ignore[valid-type]
+    joint: Pair[Length] = Field(
         [0.0, 0.0], description="joint position in the parent's frame [m] (ignored for "
                                 "the root)", json_schema_extra=_unit("m"))
     joint_offset: Angle = Field(0.0, description="θ = θ_parent + joint_offset + q [rad]",
@@ -115,7 +119,7 @@ class UrdfPoint(Request):
     """A point of a URDF link: its name and the position in the link's frame."""
 
     link: Name
-    xyz: fixed(Annotated[float, Field(ge=-100.0, le=100.0)], 3) = Field(  # type: ignore[valid-type]
+    xyz: Triple[Length] = Field(
         description="[m]")
 
 
@@ -130,7 +134,7 @@ class UrdfWalker(Request):
                                   "DOCTYPE, entities or external references")
     stance_foot: UrdfPoint | None = None
     points: dict[Name, UrdfPoint] | None = Field(None, max_length=MAX_POINTS)
-    mirror: list[fixed(Name, 2)] | None = Field(  # type: ignore[valid-type]
+    mirror: list[Pair[Name]] | None = Field(
         None, max_length=MAX_LINKS, description="pairs of links that swap at a foot strike")
     rotor_inertia: bool = Field(False, description="add reduction² × motor inertia of the "
                                                    "<transmission> elements")
