@@ -26,6 +26,7 @@ from server.api.routes import (
     analysis,
     constraints,
     dynamics,
+    gaits,
     jobs,
     libraries,
     limit_cycle,
@@ -34,6 +35,7 @@ from server.api.routes import (
     results,
     simulate,
     terrain,
+    walkers,
     zero_dynamics,
 )
 from server.api.ui import install_ui
@@ -70,6 +72,11 @@ footsteps over a terrain with one of the planners of `GET /api/plan/planners`, a
 job). A stored walk or execution plays in the live 3D view (`POST /api/viz/show`, viewer
 at the `url` of `GET /api/viz`) or downloads as a recording
 (`GET /api/viz/export/{id}.viser|.html`).
+
+Any walker: `GET /api/walkers` describes the presets (links, motors, masses, parameters
+with units and bounds, a drawing), `POST /api/walkers/describe` any walker (a preset name,
+compass parameters, links or a URDF document), and `POST /api/gaits/optimize` finds an
+optimal periodic gait of one for a speed (a job).
 
 Analysis at scale, each a job: `POST /api/analysis/bifurcation` (the passive gait's
 period-doubling diagram over a range of slopes), `POST /api/analysis/basin` (the basin of
@@ -115,7 +122,7 @@ def create_app(settings: Settings | None = None, *,
     app.add_middleware(Access, settings=settings)  # outermost: host, token, owner
     install_error_handlers(app)
     for module in (meta, dynamics, constraints, zero_dynamics, simulate, limit_cycle, terrain,
-                   libraries, plan, analysis, jobs, results):
+                   libraries, plan, analysis, jobs, results, walkers, gaits):
         app.include_router(module.router, prefix="/api")
     app.include_router(viz_router(viz, lambda: app.state.services.store,
                                   make_exporter(lambda: app.state.services)), prefix="/api")
