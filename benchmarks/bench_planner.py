@@ -35,7 +35,7 @@ from _timing import median_seconds
 from gaitcore import CompassGait, random_blocks
 from gaitcore.planning.execute import execute
 from gaitcore.planning.library import LibrarySpec, build_library
-from gaitcore.planning.search import PLANNERS, Goal, Start, plan
+from gaitcore.planning.search import PLANNERS, Goal, PlanStart, plan
 from gaitcore.planning.viability import viability_map
 
 MODEL = CompassGait.heavy_hip()
@@ -64,7 +64,7 @@ def course(seed: int, change: float, band: float):
                          run_up=RUN_UP)
 
 
-def start_for(lib) -> Start:
+def start_for(lib) -> PlanStart:
     """Stance 2.9 m before the first block in the 0.3 m flat configuration, at the entry
     speed of the fastest steady gait there: the highest restricted fixed point of the
     flat periodic primitives, cut to its own admissible interval."""
@@ -72,10 +72,10 @@ def start_for(lib) -> Start:
     k = np.flatnonzero((lib.start == c) & (lib.end == c) & lib.feasible)
     d2 = lib.delta[c] ** 2
     z_star = d2 * lib.psi_f[k] / (1.0 - d2 * lib.gamma_f[k])
-    return Start(0.1 - RUN_UP, c, float(np.clip(z_star, lib.z_lo[k], lib.z_hi[k]).max()))
+    return PlanStart(0.1 - RUN_UP, c, float(np.clip(z_star, lib.z_lo[k], lib.z_hi[k]).max()))
 
 
-def _target(start: Start, goal: Goal, lib) -> float:
+def _target(start: PlanStart, goal: Goal, lib) -> float:
     if goal.x is not None:
         return goal.x
     return start.x + goal.steps * float(lib.configurations[:, 0].min())

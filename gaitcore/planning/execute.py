@@ -22,7 +22,7 @@ import numpy as np
 from gaitcore.hybrid.impact import relabel
 from gaitcore.hybrid.simulate import Simulation, WalkStatus, simulate
 from gaitcore.planning.library import PrimitiveLibrary
-from gaitcore.planning.search import FootholdRules, Goal, Plan, Start, plan
+from gaitcore.planning.search import FootholdRules, Goal, Plan, PlanStart, plan
 from gaitcore.terrain.profiles import Blocks, SteppingStones, Terrain
 from gaitcore.vhc.constraints import feet_configuration
 from gaitcore.vhc.controller import ConstraintController
@@ -105,7 +105,7 @@ def perturbed(terrain: Terrain, sigma: float, rng: np.random.Generator) -> Terra
     raise ValueError(f"terrain noise needs Blocks or SteppingStones, got {type(terrain).__name__}")
 
 
-def execute(library: PrimitiveLibrary, terrain: Terrain, start: Start, goal: Goal, *,
+def execute(library: PrimitiveLibrary, terrain: Terrain, start: PlanStart, goal: Goal, *,
             planner: str = "greedy", cost: str = "steps", horizon: int | None = None,
             rules: FootholdRules = FootholdRules(), plan_options: dict | None = None,
             kp: float = 2500.0, kd: float = 100.0, rtol: float = 1e-10, atol: float = 1e-12,
@@ -149,7 +149,7 @@ def execute(library: PrimitiveLibrary, terrain: Terrain, start: Start, goal: Goa
             break
         ahead = goal if horizon is None else Goal(x=goal.x, steps=horizon if goal.steps is None
                                                   else min(horizon, goal.steps - k))
-        p = plan(library, terrain, Start(x, config, z), ahead, planner=planner, cost=cost,
+        p = plan(library, terrain, PlanStart(x, config, z), ahead, planner=planner, cost=cost,
                  rules=rules, **options)
         if not p.ok:
             status = ExecutionStatus.PLANNING_FAILED

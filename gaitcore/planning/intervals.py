@@ -90,20 +90,42 @@ class IntervalIndex:
 
 @dataclass(frozen=True)
 class StepMap:
-    """One step of a sequence: admissible ``[z_lo, z_hi]`` and ``Z⁺' = δ²(Γ Z⁺ + Ψ)``.
+    """One step: admissible ``[z_lo, z_hi]`` and the restricted map ``Z⁺' = δ²(Γ Z⁺ + Ψ)``.
 
-    ``delta`` is the impact factor *into the next* step (use 1 for the last step when
-    only its own interval matters).
+    The one place the step map is written (docs/theory.md §11.2): the planners, the
+    viability recursions and :func:`sequence_interval` all evaluate it here. The fields
+    may be floats (one step) or arrays of one shape (many primitives at once, see
+    :meth:`gaitcore.planning.library.PrimitiveLibrary.step_map`); every method then
+    broadcasts. ``delta`` is the impact factor *into the next* step (use 1 for the last
+    step when only its own interval matters).
     """
 
-    z_lo: float
-    z_hi: float
-    big_gamma: float
-    psi: float
-    delta: float
+    z_lo: float | np.ndarray
+    z_hi: float | np.ndarray
+    big_gamma: float | np.ndarray
+    psi: float | np.ndarray
+    delta: float | np.ndarray
+
+    def pre_impact(self, z: float | np.ndarray) -> float | np.ndarray:
+        """``Z⁻ = Γ Z⁺ + Ψ``: ``θ̇²`` just before the impact."""
+        return self.big_gamma * z + self.psi
 
     def __call__(self, z: float | np.ndarray) -> float | np.ndarray:
-        return self.delta**2 * (self.big_gamma * z + self.psi)
+        """``Z⁺' = δ² Z⁻``: the next step's entry speed."""
+        return self.delta**2 * self.pre_impact(z)
+
+    def preimage(self, z_next: float | np.ndarray) -> float | np.ndarray:
+        """The entry speed whose image is ``z_next`` (the map is affine and increasing)."""
+        return (z_next / self.delta**2 - self.psi) / self.big_gamma
+
+    def multiplier(self) -> float | np.ndarray:
+        """``δ²Γ``: the derivative of the map; the fixed point is stable below 1."""
+        return self.delta**2 * self.big_gamma
+
+    def fixed_point(self) -> float | np.ndarray:
+        """``Z* = δ²Ψ / (1 − δ²Γ)`` of the step repeated (a periodic primitive)."""
+        d2 = self.delta**2
+        return d2 * self.psi / (1 - d2 * self.big_gamma)
 
 
 def sequence_interval(steps: Sequence[StepMap], final: tuple[float, float] = (0.0, math.inf)
@@ -122,10 +144,9 @@ def sequence_interval(steps: Sequence[StepMap], final: tuple[float, float] = (0.
         if not (s.big_gamma > 0 and s.delta != 0):
             raise ValueError(f"a step map needs Γ > 0 and δ ≠ 0, got Γ = {s.big_gamma}, "
                              f"δ = {s.delta}")
-        d2 = s.delta**2
         # Preimage of [lo, hi] under the increasing affine map, then intersect.
-        lo = max(s.z_lo, (lo / d2 - s.psi) / s.big_gamma)
-        hi = min(s.z_hi, (hi / d2 - s.psi) / s.big_gamma) if math.isfinite(hi) else s.z_hi
+        lo = max(s.z_lo, s.preimage(lo))
+        hi = min(s.z_hi, s.preimage(hi)) if math.isfinite(hi) else s.z_hi
     return lo, hi
 
 

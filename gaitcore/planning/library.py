@@ -35,7 +35,7 @@ import numpy as np
 
 from gaitcore.hybrid.impact import impact_matrix, relabel
 from gaitcore.model.compass import CompassGait
-from gaitcore.planning.intervals import IntervalIndex
+from gaitcore.planning.intervals import IntervalIndex, StepMap
 from gaitcore.vhc.constraints import BezierConstraint, feet_configuration
 from gaitcore.vhc.zero_dynamics import admissible_interval, zero_dynamics
 
@@ -210,6 +210,12 @@ class PrimitiveLibrary:
             self._cache[key] = (ok, IntervalIndex(self.z_lo[ok], self.z_hi[ok]))
         ids, tree = self._cache[key]
         return ids[tree.stab(z)]
+
+    def step_map(self, k: int | np.ndarray) -> StepMap:
+        """The step map of primitive ``k`` (or of an array of primitives at once): its
+        interval, ``Γ_f, Ψ_f`` and the impact factor into its end configuration."""
+        return StepMap(self.z_lo[k], self.z_hi[k], self.gamma_f[k], self.psi_f[k],
+                       self.delta[self.end[k]])
 
     def configuration_of(self, step_length: float, height_change: float,
                          tol: float = 1e-6) -> int | None:

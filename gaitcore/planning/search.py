@@ -38,7 +38,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from gaitcore.planning.footholds import FootholdRules, Footholds
-from gaitcore.planning.intervals import StepMap, sequence_interval
+from gaitcore.planning.intervals import sequence_interval
 from gaitcore.planning.library import PrimitiveLibrary
 from gaitcore.planning.viability import ViabilityMap, viability_map
 from gaitcore.terrain.profiles import Terrain
@@ -56,13 +56,17 @@ class PlanStatus(enum.StrEnum):
 
 
 @dataclass(frozen=True)
-class Start:
+class PlanStart:
     """Where planning starts: stance foot at world ``x`` [m], feet in library
     configuration ``configuration``, entry speed ``z`` = θ̇⁺² [rad²/s²] of the next step."""
 
     x: float
     configuration: int
     z: float
+
+
+#: The former name of :class:`PlanStart`, kept for existing callers.
+Start = PlanStart
 
 
 @dataclass(frozen=True)
@@ -156,9 +160,8 @@ class _Search:
             if not ok.any():
                 return None
             ks, ends, x_new, h_new = ks[ok], ends[ok], x_new[ok], h_new[ok]
-        z_minus = lib.gamma_f[ks] * z + lib.psi_f[ks]
-        z_next = lib.delta[ends] ** 2 * z_minus
-        return ks, x_new, h_new, z_next, z_minus
+        step = lib.step_map(ks)
+        return ks, x_new, h_new, step(z), step.pre_impact(z)
 
     # -- costs and heuristics ----------------------------------------------------------
     def step_costs(self, ks: np.ndarray, z: float) -> np.ndarray:
@@ -185,10 +188,11 @@ class _Search:
         best, self.e_nominal, self.k_scale = -math.inf, 0.0, 1.0
         for c in np.flatnonzero(np.abs(self.heights) < 1e-12):
             for k in np.flatnonzero((lib.start == c) & (lib.end == c) & lib.feasible):
-                d2 = lib.delta[c] ** 2
-                if d2 * lib.gamma_f[k] >= 1:
+                step = lib.step_map(k)
+                if step.multiplier() >= 1:
                     continue
-                z_star = d2 * lib.psi_f[k] / (1 - d2 * lib.gamma_f[k])
+                z_star = float(step.fixed_point())
+                d2 = step.delta**2
                 width = lib.z_hi[k] - lib.z_lo[k]
                 margin = min(z_star - lib.z_lo[k], lib.z_hi[k] - z_star) / width
                 if margin > best:
@@ -223,7 +227,8 @@ def viable_speeds(library: PrimitiveLibrary, iterations: int = 12) -> np.ndarray
     primitive — a necessary condition on any terrain, shape ``(C, 2)``.
 
     Backward recursion: ``V_a = hull ∪_c ([Z_lo, Z_hi]_{ac} ∩ f_{ac}⁻¹(V_c))`` with
-    ``f_{ac}(Z) = δ_c² (Γ Z + Ψ)``, increasing and affine.
+    ``f_{ac}`` the step map (:class:`~gaitcore.planning.intervals.StepMap`), increasing
+    and affine.
     """
     lib = library
     n = len(lib.configurations)
@@ -233,11 +238,11 @@ def viable_speeds(library: PrimitiveLibrary, iterations: int = 12) -> np.ndarray
         new = np.tile([math.inf, -math.inf], (n, 1))
         for k in ok:
             a, c = lib.start[k], lib.end[k]
-            d2 = lib.delta[c] ** 2
-            lo = max(lib.z_lo[k], (v[c, 0] / d2 - lib.psi_f[k]) / lib.gamma_f[k])
+            step = lib.step_map(int(k))
+            lo = max(lib.z_lo[k], step.preimage(v[c, 0]))
             hi = lib.z_hi[k]
             if math.isfinite(v[c, 1]):
-                hi = min(hi, (v[c, 1] / d2 - lib.psi_f[k]) / lib.gamma_f[k])
+                hi = min(hi, step.preimage(v[c, 1]))
             if lo <= hi:
                 new[a] = [min(new[a, 0], lo), max(new[a, 1], hi)]
         if np.array_equal(new, v):
@@ -270,7 +275,7 @@ class _Tree:
         return len(self.parent) - 1
 
 
-def plan(library: PrimitiveLibrary, terrain: Terrain, start: Start, goal: Goal, *,
+def plan(library: PrimitiveLibrary, terrain: Terrain, start: PlanStart, goal: Goal, *,
          planner: str = "greedy", cost: str = "steps", rules: FootholdRules = FootholdRules(),
          max_nodes: int = 200_000, time_limit: float | None = 5.0, z_resolution: float = 0.01,
          heuristic_weight: float = 2.0) -> Plan:
@@ -349,7 +354,7 @@ def _stop(search: _Search, tree: _Tree, i: int, expanded: int, max_nodes: int,
     return None
 
 
-def _terrain_viability(search: _Search, start: Start, deadline: float) -> ViabilityMap:
+def _terrain_viability(search: _Search, start: PlanStart, deadline: float) -> ViabilityMap:
     """The viable sets for this terrain and goal.
 
     With a goal x alone the map is exact. A step goal has no single x, so two bounds:
@@ -370,7 +375,7 @@ def _terrain_viability(search: _Search, start: Start, deadline: float) -> Viabil
     return _cached_map(search, start, min(goal_x, start.x + g.steps * lengths.min()), deadline)
 
 
-def _cached_map(search: _Search, start: Start, target: float, deadline: float
+def _cached_map(search: _Search, start: PlanStart, target: float, deadline: float
                 ) -> ViabilityMap:
     """A viability map, reused across the replans of one walk (same library, terrain
     object, rules and target, start on the same lattice); the last two are kept."""
@@ -423,7 +428,7 @@ def _best_first(search: _Search, tree: _Tree, planner: str, max_nodes: int, dead
         if viable is None:
             viable = lib._cache["viable"] = viable_speeds(lib)
         try:
-            vmap = _terrain_viability(search, Start(tree.x[0], tree.config[0], tree.z[0]),
+            vmap = _terrain_viability(search, PlanStart(tree.x[0], tree.config[0], tree.z[0]),
                                       deadline)
         except TimeoutError:
             return None, 0, PlanStatus.TIME_LIMIT
@@ -509,8 +514,7 @@ def _result(search: _Search, tree: _Tree, found: int | None, expanded: int,
     energy = (lib.kinetic_f[ks] * zm + lib.potential_f[ks]
               + search.weight * feet[:-1, 1]) if ks.size else np.empty(0)
     times = np.array([lib.step_time(int(k), float(z)) for k, z in zip(ks, entry, strict=True)])
-    maps = [StepMap(lib.z_lo[k], lib.z_hi[k], lib.gamma_f[k], lib.psi_f[k],
-                    lib.delta[lib.end[k]]) for k in ks]
+    maps = [lib.step_map(int(k)) for k in ks]
     interval = sequence_interval(maps) if maps else (math.nan, math.nan)
     messages = {
         PlanStatus.SUCCESS: f"planned {ks.size} steps to x = {feet[-1, 0]:.3f} m",

@@ -9,7 +9,8 @@ checks as the planner) reaches the goal:
 
     V(x, a) = ∪_k [Z_lo, Z_hi]_k ∩ f_k⁻¹(V(x + L_c, c)),   f_k(Z) = δ_c² (Γ_k Z + Ψ_k),
 
-over the primitives ``k = (a → c)`` with a valid foothold from ``x``; ``V = [0, ∞)`` at
+over the primitives ``k = (a → c)`` with a valid foothold from ``x`` (``f_k`` is the
+primitive's :class:`~gaitcore.planning.intervals.StepMap`); ``V = [0, ∞)`` at
 the goal. Each ``f_k`` is affine and increasing, so every ``V`` is a finite union of
 intervals, kept sorted and disjoint. At most :data:`MAX_INTERVALS` are kept per node: past
 that the two closest are joined, which only enlarges ``V`` (every viable speed stays
@@ -166,8 +167,7 @@ def viability_map(library: PrimitiveLibrary, terrain: Terrain, start_x: float,
     sets = np.full((n_pos, n_cfg, MAX_INTERVALS, 2), np.nan)
     ks = np.flatnonzero(lib.feasible)
     starts, ends = lib.start[ks], lib.end[ks]
-    d2 = lib.delta[ends] ** 2
-    gamma, psi, z_lo, z_hi = lib.gamma_f[ks], lib.psi_f[ks], lib.z_lo[ks], lib.z_hi[ks]
+    z_lo, z_hi = lib.z_lo[ks], lib.z_hi[ks]
     footholds = Footholds(lib, terrain, rules)
     ground = terrain.height(positions)
     exact = True
@@ -196,8 +196,8 @@ def viability_map(library: PrimitiveLibrary, terrain: Terrain, start_x: float,
             continue
         moves[i] = ks[sel]
         # Preimage of every successor interval under the step map, cut to the interval.
-        lo = (nxt[sel, :, 0] / d2[sel, None] - psi[sel, None]) / gamma[sel, None]
-        hi = (nxt[sel, :, 1] / d2[sel, None] - psi[sel, None]) / gamma[sel, None]
+        step = lib.step_map(ks[sel, None])
+        lo, hi = step.preimage(nxt[sel, :, 0]), step.preimage(nxt[sel, :, 1])
         lo = np.maximum(lo, z_lo[sel, None])
         hi = np.minimum(hi, z_hi[sel, None])
         keep = ~np.isnan(lo) & (lo <= hi)

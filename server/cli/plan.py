@@ -35,8 +35,8 @@ from gaitcore import (
     Goal,
     LibrarySpec,
     Plan,
+    PlanStart,
     PrimitiveLibrary,
-    Start,
     build_library,
     execute,
     plan,
@@ -122,7 +122,7 @@ def _library(raw: dict[str, Any], args: argparse.Namespace) -> PrimitiveLibrary:
     return sc.checked("library.spec", lambda: build_library(walker, spec, workers=args.workers))
 
 
-def _start(raw: Any, lib: PrimitiveLibrary, path: str = "planning.start") -> Start:
+def _start(raw: Any, lib: PrimitiveLibrary, path: str = "planning.start") -> PlanStart:
     spec = sc.section(raw or {}, path, ("x", "step_length", "height_change", "z"))
     x = sc.number(spec.get("x", 0.0), f"{path}.x")
     length = sc.number(spec.get("step_length", float(lib.configurations[0, 0])),
@@ -133,7 +133,7 @@ def _start(raw: Any, lib: PrimitiveLibrary, path: str = "planning.start") -> Sta
         raise sc.fail(path, f"({length}, {height}) m is not a configuration of the library: "
                             f"{lib.configurations.tolist()}")
     z = sc.optional(spec, "z", path, sc.number)
-    return Start(x=x, configuration=c, z=periodic_speed(lib, c, path) if z is None else z)
+    return PlanStart(x=x, configuration=c, z=periodic_speed(lib, c, path) if z is None else z)
 
 
 def periodic_speed(lib: PrimitiveLibrary, c: int, path: str) -> float:

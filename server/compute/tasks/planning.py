@@ -22,8 +22,8 @@ import numpy as np
 from gaitcore import (
     CompassGait,
     LibrarySpec,
+    PlanStart,
     PrimitiveLibrary,
-    Start,
     Terrain,
     build_library,
     execute,
@@ -64,7 +64,7 @@ def library_at(path: str) -> PrimitiveLibrary:
     return lib
 
 
-def resolve_start(lib: PrimitiveLibrary, recipe: StartRecipe) -> Start:
+def resolve_start(lib: PrimitiveLibrary, recipe: StartRecipe) -> PlanStart:
     """The recipe's configuration and entry speed in this library (ValueError naming the
     field when the library has no such configuration or no default speed)."""
     n = len(lib.configurations)
@@ -90,7 +90,7 @@ def resolve_start(lib: PrimitiveLibrary, recipe: StartRecipe) -> Start:
                              f"configuration {c} have no bounded intersection, so there is "
                              "no default speed; give start.z")
         z = 0.5 * (lo + hi)
-    return Start(recipe.x, c, z)
+    return PlanStart(recipe.x, c, z)
 
 
 def run_library_build(model: CompassGait, spec: LibrarySpec, path: str,

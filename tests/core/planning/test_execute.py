@@ -5,7 +5,7 @@ import pytest
 
 from gaitcore import Flat, random_blocks
 from gaitcore.planning.execute import ExecutionStatus, execute, perturbed, start_state
-from gaitcore.planning.search import Goal, Start
+from gaitcore.planning.search import Goal, PlanStart
 from tests.planning_fixtures import start_speed
 
 
@@ -24,7 +24,7 @@ def test_plans_on_twenty_seeded_block_courses_are_walked_to_the_goal(library):
     """Every course on which the planner finds a plan is walked to the goal, and the
     closed form predicts θ̇ at every impact to 1 % (in fact ~1e-10: the constraint is
     held by a high-gain controller and every pair is impact-invariant)."""
-    start = Start(-0.9, library.configuration_of(0.3, 0.0), start_speed(library, 0.3))
+    start = PlanStart(-0.9, library.configuration_of(0.3, 0.0), start_speed(library, 0.3))
     walked, errors = 0, []
     for seed in range(40):
         run = execute(library, course(seed), start, Goal(x=3.0),
@@ -43,7 +43,7 @@ def test_plans_on_twenty_seeded_block_courses_are_walked_to_the_goal(library):
 
 
 def test_the_joined_trajectory_is_continuous_and_tagged(library):
-    start = Start(0.0, library.configuration_of(0.3, 0.0), start_speed(library, 0.3))
+    start = PlanStart(0.0, library.configuration_of(0.3, 0.0), start_speed(library, 0.3))
     run = execute(library, Flat(), start, Goal(steps=6))
     assert run.ok and len(run.steps) == 6 and len(run.simulation.steps) == 6
     sim = run.simulation
@@ -64,7 +64,7 @@ def test_the_start_state_lies_on_every_successor_constraint(library):
 
 
 def test_disturbances_are_reported_not_raised(library):
-    start = Start(-0.9, library.configuration_of(0.3, 0.0), start_speed(library, 0.3))
+    start = PlanStart(-0.9, library.configuration_of(0.3, 0.0), start_speed(library, 0.3))
     run = execute(library, course(1), start, Goal(x=3.0), terrain_noise=0.003,
                   velocity_noise=0.02, seed=4)
     assert run.status in set(ExecutionStatus)
@@ -82,4 +82,4 @@ def test_disturbances_are_reported_not_raised(library):
 ])
 def test_bad_execution_options_raise(library, kwargs, words):
     with pytest.raises(ValueError, match=words):
-        execute(library, Flat(), Start(0.0, 0, 1.0), Goal(x=1.0), **kwargs)
+        execute(library, Flat(), PlanStart(0.0, 0, 1.0), Goal(x=1.0), **kwargs)

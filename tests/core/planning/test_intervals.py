@@ -67,3 +67,20 @@ def test_backward_interval_equals_forward_brute_force(n):
 def test_backward_recursion_rejects_degenerate_steps():
     with pytest.raises(ValueError, match="Γ > 0"):
         sequence_interval([StepMap(0.0, 1.0, 0.0, 0.0, 0.9)])
+
+
+def test_one_step_map_serves_single_steps_and_arrays_alike():
+    """The array form (many primitives at once) equals the scalar form elementwise, its
+    preimage inverts it, and its fixed point is one."""
+    steps = random_sequence(30)
+    fields = ("z_lo", "z_hi", "big_gamma", "psi", "delta")
+    arrays = StepMap(*(np.array([getattr(s, f) for s in steps]) for f in fields))
+    z = RNG.uniform(0.1, 3.0, 30)
+    np.testing.assert_array_equal(arrays(z), [s(zk) for s, zk in zip(steps, z, strict=True)])
+    np.testing.assert_allclose(arrays.preimage(arrays(z)), z, rtol=1e-13)
+    np.testing.assert_allclose(arrays.pre_impact(z) * arrays.delta**2, arrays(z), rtol=1e-15)
+    stable = arrays.multiplier() < 1
+    periodic = StepMap(*(np.asarray(getattr(arrays, f))[stable] for f in fields))
+    z_star = periodic.fixed_point()
+    assert stable.sum() > 10
+    np.testing.assert_allclose(periodic(z_star), z_star, rtol=1e-12)

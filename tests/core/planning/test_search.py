@@ -12,8 +12,8 @@ from gaitcore.planning.search import (
     PLANNERS,
     FootholdRules,
     Goal,
+    PlanStart,
     PlanStatus,
-    Start,
     plan,
     viable_speeds,
 )
@@ -62,7 +62,7 @@ def check_plan(library, terrain, start, p, rules=RULES):
 def test_every_planner_returns_only_feasible_plans(library, planner, seed):
     terrain = random_blocks(seed=seed, length=5.0, height_change=(-0.025, 0.025),
                             height_step=0.025, max_height=0.025)
-    start = Start(-0.9, library.configuration_of(0.3, 0.0), start_speed(library, 0.3))
+    start = PlanStart(-0.9, library.configuration_of(0.3, 0.0), start_speed(library, 0.3))
     p = plan(library, terrain, start, Goal(x=3.0), planner=planner, **BUDGET)
     assert p.status is PlanStatus.SUCCESS, p.message  # these courses are all walkable
     check_plan(library, terrain, start, p)
@@ -75,14 +75,14 @@ def test_every_planner_returns_only_feasible_plans(library, planner, seed):
 def test_planners_cross_flat_ground_and_a_single_step(library, planner):
     for terrain in (Flat(), Blocks([-5.0, 1.5, 20.0], [0.0, 0.025]),
                     Blocks([-5.0, 1.5, 20.0], [0.0, -0.025])):
-        start = Start(0.0, library.configuration_of(0.3, 0.0), start_speed(library, 0.3))
+        start = PlanStart(0.0, library.configuration_of(0.3, 0.0), start_speed(library, 0.3))
         p = plan(library, terrain, start, Goal(x=3.0), planner=planner, **BUDGET)
         assert p.ok, f"{planner} on {terrain.to_dict()}: {p.message}"
         check_plan(library, terrain, start, p)
 
 
 def test_plan_entry_interval_is_exact_for_its_sequence(library):
-    start = Start(0.0, library.configuration_of(0.3, 0.0), start_speed(library, 0.3))
+    start = PlanStart(0.0, library.configuration_of(0.3, 0.0), start_speed(library, 0.3))
     p = plan(library, Blocks([-5.0, 1.5, 20.0], [0.0, 0.025]), start, Goal(x=3.0), **BUDGET)
     assert p.ok
     lo, hi = p.entry_interval
@@ -106,7 +106,7 @@ def test_one_periodic_primitive_converges_to_the_restricted_fixed_point():
     fp = fixed_point(zd, float(lib.delta[0]))
     assert fp.stable and lib.z_lo[0] < fp.z_star < lib.z_hi[0]
     z0 = 0.5 * (lib.z_lo[0] + fp.z_star) if fp.z_star > lib.z_lo[0] else fp.z_star
-    p = plan(lib, Flat(), Start(0.0, 0, z0), Goal(steps=250), **BUDGET)
+    p = plan(lib, Flat(), PlanStart(0.0, 0, z0), Goal(steps=250), **BUDGET)
     assert p.ok and p.steps == 250
     errors = np.abs(p.z_plus - fp.z_star)
     assert errors[-1] < 1e-6 * fp.z_star
@@ -123,7 +123,7 @@ def test_viability_hull_is_a_necessary_condition(library):
                 continue
             # Outside the hull no 12-step continuation exists even on permissive terrain:
             # the search space is exhausted (NO_PLAN), not the budget.
-            p = plan(library, Flat(), Start(0.0, a, z), Goal(steps=12), planner="greedy",
+            p = plan(library, Flat(), PlanStart(0.0, a, z), Goal(steps=12), planner="greedy",
                      rules=FootholdRules(edge_margin=0.0, clearance=-1.0,
                                          height_tolerance=1.0), **BUDGET)
             assert p.status is PlanStatus.NO_PLAN, p.message
@@ -131,7 +131,7 @@ def test_viability_hull_is_a_necessary_condition(library):
 
 def test_stepping_stones_gaps_are_never_footholds(library):
     stones = SteppingStones([-3.0, 0.5, 1.2, 1.9], [0.3, 0.9, 1.6, 6.0], [0, 0, 0, 0])
-    start = Start(0.0, library.configuration_of(0.3, 0.0), start_speed(library, 0.3))
+    start = PlanStart(0.0, library.configuration_of(0.3, 0.0), start_speed(library, 0.3))
     p = plan(library, stones, start, Goal(x=2.5), planner="best_first_viability", **BUDGET)
     assert p.ok, p.message
     check_plan(library, stones, start, p)
@@ -139,7 +139,7 @@ def test_stepping_stones_gaps_are_never_footholds(library):
 
 def test_no_plan_is_a_status_with_a_message(library):
     wall = Blocks([-5.0, 0.5, 20.0], [0.0, 0.3])  # a 30 cm wall: no primitive climbs it
-    start = Start(0.0, library.configuration_of(0.3, 0.0), start_speed(library, 0.3))
+    start = PlanStart(0.0, library.configuration_of(0.3, 0.0), start_speed(library, 0.3))
     p = plan(library, wall, start, Goal(x=2.0), **BUDGET)
     assert p.status is PlanStatus.NO_PLAN and "no primitive sequence" in p.message
     assert p.steps == 0 and math.isnan(p.entry_interval[0])
@@ -152,16 +152,16 @@ def test_no_plan_is_a_status_with_a_message(library):
     (dict(planner="astar"), "planner must be one of"),
     (dict(cost="joules"), "cost must be one of"),
     (dict(goal=Goal()), "goal needs"),
-    (dict(start=Start(0.0, 999, 1.0)), "start.configuration"),
-    (dict(start=Start(0.0, 0, -1.0)), "start.z"),
-    (dict(start=Start(float("nan"), 0, 1.0)), "start.x"),
+    (dict(start=PlanStart(0.0, 999, 1.0)), "start.configuration"),
+    (dict(start=PlanStart(0.0, 0, -1.0)), "start.z"),
+    (dict(start=PlanStart(float("nan"), 0, 1.0)), "start.x"),
     (dict(max_nodes=0), "max_nodes"),
     (dict(time_limit=0.0), "time_limit"),
     (dict(time_limit=math.inf), "time_limit"),
     (dict(heuristic_weight=-1.0), "heuristic_weight"),
 ])
 def test_bad_planning_input_raises(library, kwargs, words):
-    args = dict(start=Start(0.0, 0, 1.0), goal=Goal(x=1.0))
+    args = dict(start=PlanStart(0.0, 0, 1.0), goal=Goal(x=1.0))
     args.update(kwargs)
     start, goal = args.pop("start"), args.pop("goal")
     with pytest.raises(ValueError, match=words):
@@ -170,7 +170,7 @@ def test_bad_planning_input_raises(library, kwargs, words):
 
 @pytest.mark.parametrize("cost", ["time", "effort"])
 def test_time_and_effort_costs_add_up(library, cost):
-    start = Start(0.0, library.configuration_of(0.3, 0.0), start_speed(library, 0.3))
+    start = PlanStart(0.0, library.configuration_of(0.3, 0.0), start_speed(library, 0.3))
     p = plan(library, Flat(), start, Goal(x=2.0), planner="best_first_energy", cost=cost,
              **BUDGET)
     assert p.ok

@@ -12,7 +12,7 @@ from gaitcore.planning import viability as viability_module
 from gaitcore.planning.execute import execute
 from gaitcore.planning.footholds import FootholdRules, Footholds
 from gaitcore.planning.library import LibrarySpec, build_library
-from gaitcore.planning.search import Goal, PlanStatus, Start, plan
+from gaitcore.planning.search import Goal, PlanStart, PlanStatus, plan
 from gaitcore.planning.viability import MAX_INTERVALS, viability_map
 from tests.planning_fixtures import PLANNING_MODEL, start_speed
 
@@ -92,7 +92,7 @@ def test_sets_are_sorted_disjoint_and_bounded(small):
 def test_an_empty_start_set_is_a_proof_that_exhaustive_search_confirms(small):
     # A 10 cm wall: no primitive climbs it, so nothing gets past it.
     terrain = Blocks(np.array([-3.0, 0.5, 5.0]), np.array([0.0, 0.1]))
-    start = Start(-0.5, small.configuration_of(0.25, 0.0), start_speed(small, 0.25))
+    start = PlanStart(-0.5, small.configuration_of(0.25, 0.0), start_speed(small, 0.25))
     p = plan(small, terrain, start, Goal(x=1.5), planner="best_first_viability", **BUDGET)
     assert p.status is PlanStatus.NO_PLAN and p.nodes_expanded == 0
     assert "no plan exists in this library" in p.message
@@ -104,7 +104,7 @@ def test_viability_planner_succeeds_whenever_the_start_is_viable(small):
     for seed in range(6):
         terrain = random_blocks(seed=seed, length=4.0, height_change=(-0.025, 0.025),
                                 height_step=0.025, max_height=0.025)
-        start = Start(-0.9, small.configuration_of(0.25, 0.0), start_speed(small, 0.25))
+        start = PlanStart(-0.9, small.configuration_of(0.25, 0.0), start_speed(small, 0.25))
         vmap = viability_map(small, terrain, start.x, 3.0, RULES)
         p = plan(small, terrain, start, Goal(x=3.0), planner="best_first_viability",
                  **BUDGET)
@@ -120,7 +120,7 @@ def test_viability_planner_succeeds_whenever_the_start_is_viable(small):
 def test_steps_goal_uses_a_necessary_target(small):
     terrain = random_blocks(seed=4, length=6.0, height_change=(-0.025, 0.025),
                             height_step=0.025, max_height=0.025)
-    start = Start(-0.9, small.configuration_of(0.25, 0.0), start_speed(small, 0.25))
+    start = PlanStart(-0.9, small.configuration_of(0.25, 0.0), start_speed(small, 0.25))
     p = plan(small, terrain, start, Goal(steps=8), planner="best_first_viability", **BUDGET)
     g = plan(small, terrain, start, Goal(steps=8), planner="greedy", **BUDGET)
     for r in (p, g):
@@ -167,7 +167,7 @@ def test_every_primitive_comes_down_onto_its_foothold(small):
 
 def test_a_step_up_is_planned_and_walked_in_the_full_simulation(small):
     terrain = Blocks(np.array([-3.0, 0.4, 5.0]), np.array([0.0, 0.025]))
-    start = Start(-0.9, small.configuration_of(0.25, 0.0), start_speed(small, 0.25))
+    start = PlanStart(-0.9, small.configuration_of(0.25, 0.0), start_speed(small, 0.25))
     run = execute(small, terrain, start, Goal(x=1.5), planner="best_first_viability",
                   sample_dt=None)
     assert run.status.value == "success", run.message
@@ -185,7 +185,7 @@ def test_the_map_keeps_to_the_planning_time_limit(small, monkeypatch):
     monkeypatch.setattr(viability_module, "time", clock)
     terrain = random_blocks(seed=5, length=30.0, height_change=(-0.025, 0.025),
                             height_step=0.025, max_height=0.025)
-    start = Start(-0.9, small.configuration_of(0.25, 0.0), start_speed(small, 0.25))
+    start = PlanStart(-0.9, small.configuration_of(0.25, 0.0), start_speed(small, 0.25))
     p = plan(small, terrain, start, Goal(x=25.0), planner="best_first_viability",
              time_limit=0.5)
     assert p.status is PlanStatus.TIME_LIMIT and "time_limit" in p.message
