@@ -13,6 +13,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from gaitcore.planning.kernels import swing_ok
 from gaitcore.planning.library import PrimitiveLibrary
 from gaitcore.terrain.profiles import Blocks, Flat, SteppingStones, Terrain
 
@@ -48,6 +49,7 @@ class Footholds:
                       - terrain.contact_height(self.risers - eps)) > rules.height_tolerance
         self.steps = self.risers[jump]
         self.piecewise_flat = isinstance(terrain, (Flat, Blocks, SteppingStones))
+        self._steps_fn: tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray] | None = None
 
     def valid(self, ks: np.ndarray, x: float, h: float, x_new: np.ndarray,
               h_new: np.ndarray) -> np.ndarray:
@@ -67,6 +69,51 @@ class Footholds:
         if idx.size:
             ok[idx] = self._clearance(ks[idx], x, h, h_new[idx])
         return ok
+
+    def swing_compiled(self, ks: np.ndarray, x: float, h: float, x_new: np.ndarray,
+                       h_new: np.ndarray) -> np.ndarray:
+        """:meth:`swing` by the compiled kernel (:mod:`gaitcore.planning.kernels`): the
+        same booleans, many times faster; piecewise-flat terrain only (else :meth:`swing`)."""
+        if not self.piecewise_flat:
+            return self.swing(ks, x, h, x_new, h_new)
+        lib, r = self.lib, self.rules
+        breaks, at_break, between, tops = self._step_function()
+        return swing_ok(np.ascontiguousarray(ks, dtype=np.int64), float(x), float(h),
+                        np.ascontiguousarray(x_new, dtype=float),
+                        np.ascontiguousarray(h_new, dtype=float), *self._paths(),
+                        lib.touchdown_from, self._reach(), self._clears_flat(),
+                        float(r.min_step_length), float(r.clearance),
+                        float(r.height_tolerance), float(lib.spec.min_step_length), breaks,
+                        at_break, between, self.risers, self.steps, tops)
+
+    def _paths(self) -> tuple[np.ndarray, np.ndarray]:
+        cache = self.lib._cache
+        if "foot_path_xy" not in cache:
+            path = self.lib.foot_path
+            cache["foot_path_xy"] = (np.ascontiguousarray(path[..., 0]),
+                                     np.ascontiguousarray(path[..., 1]))
+        return cache["foot_path_xy"]
+
+    def _step_function(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """The contact height as a step function (breaks, value at each, value on each
+        open interval between them) and the top of every riser the swing must pass."""
+        if self._steps_fn is None:
+            t = self.terrain
+            if isinstance(t, Blocks):
+                breaks = np.array(t.edges, dtype=float)
+            elif isinstance(t, SteppingStones):
+                breaks = np.sort(t.risers())
+            else:
+                breaks = np.empty(0)
+            if breaks.size:
+                probes = np.concatenate([[breaks[0] - 1.0], 0.5 * (breaks[1:] + breaks[:-1]),
+                                         [breaks[-1] + 1.0]])
+            else:
+                probes = np.zeros(1)
+            tops = np.array([self._riser_top(float(e)) for e in self.steps])
+            self._steps_fn = (breaks, np.asarray(t.contact_height(breaks), dtype=float),
+                              np.asarray(t.contact_height(probes), dtype=float), tops)
+        return self._steps_fn
 
     def landing(self, x: np.ndarray, h: np.ndarray) -> np.ndarray:
         """Whether each ``(x, h)`` is a valid foothold (surface, height, edge margins)."""

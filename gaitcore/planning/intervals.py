@@ -145,8 +145,8 @@ def sequence_interval(steps: Sequence[StepMap], final: tuple[float, float] = (0.
             raise ValueError(f"a step map needs Γ > 0 and δ ≠ 0, got Γ = {s.big_gamma}, "
                              f"δ = {s.delta}")
         # Preimage of [lo, hi] under the increasing affine map, then intersect.
-        lo = max(s.z_lo, s.preimage(lo))
-        hi = min(s.z_hi, s.preimage(hi)) if math.isfinite(hi) else s.z_hi
+        lo = max(float(s.z_lo), float(s.preimage(lo)))
+        hi = min(float(s.z_hi), float(s.preimage(hi))) if math.isfinite(hi) else float(s.z_hi)
     return lo, hi
 
 

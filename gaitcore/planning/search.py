@@ -188,7 +188,7 @@ class _Search:
         best, self.e_nominal, self.k_scale = -math.inf, 0.0, 1.0
         for c in np.flatnonzero(np.abs(self.heights) < 1e-12):
             for k in np.flatnonzero((lib.start == c) & (lib.end == c) & lib.feasible):
-                step = lib.step_map(k)
+                step = lib.step_map(int(k))
                 if step.multiplier() >= 1:
                     continue
                 z_star = float(step.fixed_point())

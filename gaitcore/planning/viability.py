@@ -31,6 +31,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from gaitcore.planning.footholds import FootholdRules, Footholds
+from gaitcore.planning.kernels import union_into
 from gaitcore.planning.library import PrimitiveLibrary
 from gaitcore.terrain.profiles import Terrain
 
@@ -152,10 +153,13 @@ def _merge(owner: np.ndarray, lo: np.ndarray, hi: np.ndarray, out: np.ndarray) -
 
 def viability_map(library: PrimitiveLibrary, terrain: Terrain, start_x: float,
                   target: float, rules: FootholdRules = FootholdRules(), *,
-                  deadline: float | None = None) -> ViabilityMap:
+                  deadline: float | None = None, compiled: bool = True) -> ViabilityMap:
     """The viable sets of every lattice foothold between ``start_x`` and ``target``.
 
     ``deadline`` (a ``time.perf_counter()`` value): past it, raise :class:`TimeoutError`.
+    ``compiled``: check the swings and join the intervals with the compiled kernels
+    (:mod:`gaitcore.planning.kernels`: the same booleans and the same intervals) instead
+    of :meth:`~gaitcore.planning.footholds.Footholds.swing` and numpy.
     """
     if not (math.isfinite(start_x) and math.isfinite(target)):
         raise ValueError(f"start_x and target must be finite, got {start_x!r}, {target!r}")
@@ -165,11 +169,15 @@ def viability_map(library: PrimitiveLibrary, terrain: Terrain, start_x: float,
     positions = _lattice(float(start_x), float(target), np.unique(lengths))
     n_pos, n_cfg = positions.size, len(lib.configurations)
     sets = np.full((n_pos, n_cfg, MAX_INTERVALS, 2), np.nan)
+    configs = np.arange(n_cfg)
     ks = np.flatnonzero(lib.feasible)
-    starts, ends = lib.start[ks], lib.end[ks]
+    starts, ends = lib.start[ks].astype(np.int64), lib.end[ks]
     z_lo, z_hi = lib.z_lo[ks], lib.z_hi[ks]
     footholds = Footholds(lib, terrain, rules)
     ground = terrain.height(positions)
+    # Valid landings of every configuration from every foothold, in one call.
+    landing = footholds.landing((positions[:, None] + lengths).ravel(),
+                                (ground[:, None] + heights).ravel()).reshape(n_pos, n_cfg)
     exact = True
     moves: list[np.ndarray | None] = [np.empty(0, dtype=int)] * n_pos
     for i in range(n_pos - 1, -1, -1):
@@ -181,23 +189,30 @@ def viability_map(library: PrimitiveLibrary, terrain: Terrain, start_x: float,
             sets[i, :, 0] = (0.0, math.inf)
             moves[i] = None
             continue
-        x_new = x + lengths[ends]
+        # Per configuration: is the foothold on the lattice, viable, and a valid landing?
+        x_new = x + lengths
         j = np.clip(np.searchsorted(positions, x_new - _QUANTUM), 0, n_pos - 1)
         ok = np.abs(positions[j] - x_new) <= _QUANTUM
-        nxt = sets[j, ends]                                       # (K, M, 2)
-        ok &= ~np.isnan(nxt[:, 0, 0])
+        ok &= ~np.isnan(sets[j, configs, 0, 0])
         if not ok.any():
             continue
         h = float(ground[i])
-        ok &= footholds.landing(x + lengths, h + heights)[ends]   # per configuration
-        sel = np.flatnonzero(ok)
-        sel = sel[footholds.swing(ks[sel], x, h, x_new[sel], h + heights[ends[sel]])]
+        ok &= landing[i]
+        sel = np.flatnonzero(ok[ends])
+        swing = footholds.swing_compiled if compiled else footholds.swing
+        e = ends[sel]
+        sel = sel[swing(ks[sel], x, h, x_new[e], h + heights[e])]
         if sel.size == 0:
             continue
+        nxt = sets[j[ends[sel]], ends[sel]]                       # (k, M, 2)
         moves[i] = ks[sel]
         # Preimage of every successor interval under the step map, cut to the interval.
         step = lib.step_map(ks[sel, None])
-        lo, hi = step.preimage(nxt[sel, :, 0]), step.preimage(nxt[sel, :, 1])
+        lo, hi = step.preimage(nxt[:, :, 0]), step.preimage(nxt[:, :, 1])
+        if compiled:
+            exact &= union_into(starts[sel], lo, hi, z_lo[sel], z_hi[sel], sets[i],
+                                MAX_INTERVALS)
+            continue
         lo = np.maximum(lo, z_lo[sel, None])
         hi = np.minimum(hi, z_hi[sel, None])
         keep = ~np.isnan(lo) & (lo <= hi)

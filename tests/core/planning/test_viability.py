@@ -6,7 +6,7 @@ import types
 import numpy as np
 import pytest
 
-from gaitcore import Blocks, random_blocks
+from gaitcore import Blocks, SteppingStones, random_blocks
 from gaitcore.planning import search as search_module
 from gaitcore.planning import viability as viability_module
 from gaitcore.planning.execute import execute
@@ -212,3 +212,27 @@ def test_the_flat_swing_shortcut_equals_the_full_clearance_check(small):
             np.testing.assert_array_equal(a, b, err_msg=f"x = {x}")
             checked += keep.sum()
     assert checked > 10_000
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2, 3])
+def test_the_compiled_map_equals_the_numpy_map_exactly(small, planning_library, seed):
+    """The compiled swing checks and interval union make the same map, bit for bit, as
+    the numpy reference on random ±5 cm block courses and stepping stones (every set,
+    every move list, the exactness flag)."""
+    rng = np.random.default_rng(seed)
+    terrains = [random_blocks(seed=seed, length=5.0, block_length=(0.3, 1.0),
+                              height_change=(-0.05, 0.05), height_step=0.025,
+                              max_height=0.05)]
+    lengths, gaps = rng.uniform(0.3, 0.8, 12), rng.uniform(0.05, 0.2, 12)
+    starts = -3.0 + np.concatenate([[0.0], np.cumsum(lengths + gaps)[:-1]])
+    terrains.append(SteppingStones(starts, starts + lengths,
+                                   rng.choice([-0.025, 0.0, 0.025], 12)))
+    for lib in (small, planning_library):
+        for terrain in terrains:
+            fast = viability_map(lib, terrain, -0.9, 3.5, RULES)
+            slow = viability_map(lib, terrain, -0.9, 3.5, RULES, compiled=False)
+            np.testing.assert_array_equal(fast.sets, slow.sets)
+            assert fast.exact == slow.exact
+            for a, b in zip(fast.moves, slow.moves, strict=True):
+                assert (a is None and b is None) or np.array_equal(a, b)
+            assert np.isfinite(fast.sets).any(), "some foothold must be viable"
