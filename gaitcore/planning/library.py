@@ -30,13 +30,16 @@ from collections.abc import Callable
 from concurrent.futures import ProcessPoolExecutor
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
 from gaitcore.hybrid.impact import impact_matrix, relabel
 from gaitcore.model.compass import CompassGait
+from gaitcore.model.walker import Link, Walker, as_walker
 from gaitcore.planning.intervals import IntervalIndex, StepMap
 from gaitcore.vhc.constraints import BezierConstraint, feet_configuration
+from gaitcore.vhc.outputs import VirtualConstraint
 from gaitcore.vhc.zero_dynamics import admissible_interval, zero_dynamics
 
 FORMAT = "gait-explorer/primitive-library"
@@ -155,8 +158,8 @@ class PrimitiveLibrary:
     their row with ``feasible[k] = False`` (and NaN intervals) so indices are stable.
     """
 
-    model: CompassGait
-    spec: LibrarySpec
+    model: Any                   # CompassGait, or a Walker for a general walker's library
+    spec: Any                    # LibrarySpec, or a GaitLibrarySpec for a general walker
     configurations: np.ndarray   # (C, 2): step_length, height_change
     delta: np.ndarray            # (C,): θ̇⁺/θ̇⁻ of an impact into configuration c
     start: np.ndarray            # int, configuration the primitive starts from
@@ -182,6 +185,8 @@ class PrimitiveLibrary:
     foot_path: np.ndarray        # (K, TABLE, 2) swing foot relative to the stance foot
     touchdown_from: np.ndarray   # x ahead of the stance foot beyond which the swing foot
     #                              stays above its landing height until it lands [m]
+    outputs: np.ndarray | None = None  # H₀ of a general walker's constraints, (m, n)
+    phase: np.ndarray | None = None    # their phase row c, (n,)
     _cache: dict = field(default_factory=dict, repr=False, compare=False)
 
     def __len__(self) -> int:
@@ -191,10 +196,28 @@ class PrimitiveLibrary:
     def size(self) -> int:
         return len(self)
 
-    def constraint(self, k: int) -> BezierConstraint:
-        """The Bézier constraint of primitive ``k``."""
-        return BezierConstraint(self.coefficients[k], float(self.theta0[k]),
-                                float(self.thetaf[k]))
+    def constraint(self, k: int) -> Any:
+        """The constraint of primitive ``k``: a :class:`BezierConstraint` for the compass
+        gait, a :class:`~gaitcore.vhc.outputs.VirtualConstraint` for a general walker."""
+        if self.outputs is None or self.phase is None:
+            return BezierConstraint(self.coefficients[k], float(self.theta0[k]),
+                                    float(self.thetaf[k]))
+        return VirtualConstraint(self.outputs, self.phase, float(self.theta0[k]),
+                                 float(self.thetaf[k]), self.coefficients[k])
+
+    @property
+    def walker(self) -> Walker:
+        """The library's walker as a :class:`Walker` (a compass gait's two-link instance)."""
+        return as_walker(self.model)
+
+    def check_walker(self, model: CompassGait | Walker) -> None:
+        """Raise ValueError (naming both walkers) unless ``model`` is the library's walker:
+        a library's primitives are valid for the walker they were made for only."""
+        if describe_walker(model) != describe_walker(self.model):
+            mine, theirs = as_walker(self.model).name, as_walker(model).name
+            raise ValueError(f"this primitive library was made for walker {mine!r} "
+                             f"({_summary(self.model)}), not for walker {theirs!r} "
+                             f"({_summary(model)})")
 
     def successors(self, configuration: int) -> np.ndarray:
         """Primitives that may follow a landing in ``configuration``."""
@@ -236,6 +259,9 @@ class PrimitiveLibrary:
         zz = self.gamma_table[k] * z + self.psi_table[k]
         if np.any(zz <= 0):
             return math.inf
+        if self.torque_z.ndim == 3:  # one column per motor
+            u = self.torque_z[k] * zz[:, None] + self.torque_0[k]
+            return _simpson(np.sum(u * u, axis=1) / np.sqrt(zz), self.theta_table[k])
         u = self.torque_z[k] * zz + self.torque_0[k]
         return _simpson(u * u / np.sqrt(zz), self.theta_table[k])
 
@@ -248,9 +274,15 @@ class PrimitiveLibrary:
     def save(self, path: str | Path) -> Path:
         """Write the library as ``.npz`` (see the module docstring for the format)."""
         path = Path(path)
-        meta = {"format": FORMAT, "version": VERSION, "model": self.model.to_dict(),
-                "spec": asdict(self.spec)}
+        if isinstance(self.model, CompassGait):
+            meta = {"format": FORMAT, "version": VERSION, "model": self.model.to_dict(),
+                    "spec": asdict(self.spec)}
+        else:
+            meta = {"format": FORMAT, "version": VERSION,
+                    "walker": describe_walker(self.model), "spec": self.spec.to_dict()}
         arrays = {name: getattr(self, name) for name in self._ARRAYS}
+        if self.outputs is not None and self.phase is not None:
+            arrays.update(outputs=self.outputs, phase=self.phase)
         arrays["lower_limit"] = arrays["lower_limit"].astype("U32")
         arrays["upper_limit"] = arrays["upper_limit"].astype("U32")
         with path.open("wb") as f:
@@ -258,8 +290,17 @@ class PrimitiveLibrary:
         return path
 
     @classmethod
-    def load(cls, path: str | Path) -> PrimitiveLibrary:
-        """Read a library written by :meth:`save`; checks the format and version."""
+    def load(cls, path: str | Path, walker: CompassGait | Walker | None = None
+             ) -> PrimitiveLibrary:
+        """Read a library written by :meth:`save`; checks the format and version, and,
+        given ``walker``, that the library was made for it (:meth:`check_walker`)."""
+        lib = cls._read(path)
+        if walker is not None:
+            lib.check_walker(walker)
+        return lib
+
+    @classmethod
+    def _read(cls, path: str | Path) -> PrimitiveLibrary:
         with np.load(Path(path), allow_pickle=False) as data:
             try:
                 meta = json.loads(str(data["metadata"]))
@@ -269,12 +310,49 @@ class PrimitiveLibrary:
                 raise ValueError(f"{path}: expected {FORMAT} version {VERSION}, got "
                                  f"{meta.get('format')} version {meta.get('version')}")
             arrays = {name: data[name] for name in cls._ARRAYS}
+            if "walker" in meta:
+                from gaitcore.planning.walker_library import GaitLibrarySpec
+
+                return cls(model=walker_from_description(meta["walker"]),
+                           spec=GaitLibrarySpec.from_dict(meta["spec"]),
+                           outputs=data["outputs"], phase=data["phase"], **arrays)
         spec = meta["spec"]
         spec["shapes"] = tuple(map(tuple, spec["shapes"]))
         spec.setdefault("touchdown_descent", None)  # files from before the option existed
         if spec.get("pairs") is not None:
             spec["pairs"] = tuple(map(tuple, spec["pairs"]))
         return cls(model=CompassGait(**meta["model"]), spec=LibrarySpec(**spec), **arrays)
+
+
+def describe_walker(model: CompassGait | Walker) -> dict:
+    """A walker's full description as plain data (links, points, gravity, mirror): two
+    walkers with equal descriptions have the same dynamics."""
+    w = as_walker(model)
+    return {"name": w.name, "links": [asdict(link) for link in w.links],
+            "points": {k: list(v) for k, v in w.points.items()}, "gravity": w.gravity,
+            "mirror": None if w.mirror is None else list(w.mirror),
+            "mirror_offset": None if w.mirror_offset is None else list(w.mirror_offset)}
+
+
+def walker_from_description(d: dict) -> Walker:
+    """The :class:`Walker` of :func:`describe_walker`'s output (validated again)."""
+    try:
+        fields: list[dict[str, Any]] = [{k: tuple(v) if isinstance(v, list) else v
+                                         for k, v in link.items()} for link in d["links"]]
+        links = tuple(Link(**f) for f in fields)
+        return Walker(name=d["name"], links=links,
+                      points={k: tuple(v) for k, v in d["points"].items()},
+                      gravity=d["gravity"],
+                      mirror=None if d["mirror"] is None else tuple(d["mirror"]),
+                      mirror_offset=None if d["mirror_offset"] is None
+                      else tuple(d["mirror_offset"]))
+    except (KeyError, TypeError) as exc:
+        raise ValueError(f"the library's walker description is malformed: {exc}") from exc
+
+
+def _summary(model: CompassGait | Walker) -> str:
+    w = as_walker(model)
+    return f"{w.n} links, {w.total_mass:.4g} kg"
 
 
 def _simpson(f: np.ndarray, x: np.ndarray) -> float:
@@ -350,11 +428,11 @@ def _analyse(args: tuple[CompassGait, LibrarySpec, int, int, int, np.ndarray]) -
                gamma_table=zd.Gamma[pick], psi_table=zd.Psi[pick],
                torque_z=zd.torque_z[pick], torque_0=zd.torque_0[pick],
                kinetic_f=float(zd.kinetic[-1]), potential_f=float(zd.potential[-1]),
-               foot_path=path[pick], touchdown_from=_touchdown_from(path, spec))
+               foot_path=path[pick], touchdown_from=touchdown_from(path, spec))
     return row
 
 
-def _touchdown_from(path: np.ndarray, spec: LibrarySpec) -> float:
+def touchdown_from(path: np.ndarray, spec: Any) -> float:
     """On the full grid: the farthest point ahead of ``min_step_length`` (before landing)
     where the swing foot is not above its landing height. A landing surface that reaches
     back past it would be struck early, so the planner requires the landing block to
@@ -418,7 +496,7 @@ def build_library(model: CompassGait, spec: LibrarySpec | None = None, *,
                 if progress:
                     progress(len(rows), len(jobs))
     delta = np.array([_impact_delta(model, spec, configs, c) for c in range(n)])
-    return _assemble(model, spec, configs, delta, rows)
+    return assemble(model, spec, configs, delta, rows)
 
 
 def _impact_delta(model: CompassGait, spec: LibrarySpec, configs: np.ndarray, c: int) -> float:
@@ -427,8 +505,11 @@ def _impact_delta(model: CompassGait, spec: LibrarySpec, configs: np.ndarray, c:
     return float(_post_impact_tangent(model, spec, feet_configuration(model, *configs[c]))[0])
 
 
-def _assemble(model: CompassGait, spec: LibrarySpec, configs: np.ndarray, delta: np.ndarray,
-              rows: list[dict]) -> PrimitiveLibrary:
+def assemble(model: CompassGait | Walker, spec: Any, configs: np.ndarray, delta: np.ndarray,
+             rows: list[dict], coefficient_shape: tuple[int, ...] = (6,),
+             torque_shape: tuple[int, ...] = (TABLE,), outputs: np.ndarray | None = None,
+             phase: np.ndarray | None = None) -> PrimitiveLibrary:
+    """The library of the analysed primitives ``rows`` (infeasible ones keep NaN rows)."""
     k = len(rows)
     out: dict[str, np.ndarray] = {
         "start": np.array([r["start"] for r in rows], dtype=int),
@@ -441,14 +522,14 @@ def _assemble(model: CompassGait, spec: LibrarySpec, configs: np.ndarray, delta:
     for name in ("theta0", "thetaf", "gamma_f", "psi_f", "z_lo", "z_hi", "kinetic_f",
                  "potential_f", "touchdown_from"):
         out[name] = np.array([r.get(name, np.nan) for r in rows], dtype=float)
-    degree = 5
-    for name, shape in (("coefficients", (degree + 1,)), ("theta_table", (TABLE,)),
+    for name, shape in (("coefficients", coefficient_shape), ("theta_table", (TABLE,)),
                         ("gamma_table", (TABLE,)), ("psi_table", (TABLE,)),
-                        ("torque_z", (TABLE,)), ("torque_0", (TABLE,)),
+                        ("torque_z", torque_shape), ("torque_0", torque_shape),
                         ("foot_path", (TABLE, 2))):
         arr = np.full((k, *shape), np.nan)
         for i, r in enumerate(rows):
             if name in r:
                 arr[i] = r[name]
         out[name] = arr
-    return PrimitiveLibrary(model=model, spec=spec, configurations=configs, delta=delta, **out)
+    return PrimitiveLibrary(model=model, spec=spec, configurations=configs, delta=delta,
+                            outputs=outputs, phase=phase, **out)

@@ -15,7 +15,7 @@ import numpy as np
 from scipy.optimize import least_squares
 
 from gaitcore.model.walker import Walker
-from gaitcore.vhc.invariance import make_invariant
+from gaitcore.vhc.invariance import make_invariant, strike
 from gaitcore.vhc.outputs import VirtualConstraint, hip_phase, joint_outputs
 
 
@@ -87,5 +87,44 @@ def initial_design(walker: Walker, step_length: float, degree: int) -> tuple[np.
     return x, c
 
 
-__all__ = ["constraint_from_design", "design_size", "feet_apart", "initial_design",
-           "standing_configuration"]
+def design_of(walker: Walker, constraint: VirtualConstraint) -> np.ndarray:
+    """The design vector of an impact-invariant Bézier constraint (the inverse of
+    :func:`constraint_from_design`): to warm-start the optimiser from a found gait."""
+    a = np.asarray(constraint.coefficients)
+    big_m = constraint.degree
+    return np.concatenate([constraint.end, a[:, big_m - 1], a[:, 2:big_m - 1].T.ravel()])
+
+
+def transition_constraint(walker: Walker, h0: np.ndarray, c: np.ndarray, q_from: np.ndarray,
+                          v_from: np.ndarray, q_to: np.ndarray, v_to: np.ndarray,
+                          inner: np.ndarray) -> VirtualConstraint:
+    """Bézier outputs of a step that follows a step which ended at ``q_from`` with
+    ``q̇⁻ ∝ v_from``, and ends at ``q_to`` with ``q̇⁻ ∝ v_to`` (``c v = 1``: per unit θ̇).
+
+    The first two columns follow from the impact after the previous step
+    [WGC07 §6.3] (its ``q⁺`` and ``q̇⁺`` lie on this step's manifold), the last two give
+    ``Φ(θ⁻) = q_to`` and ``Φ'(θ⁻) = v_to``; ``inner`` is ``α_2 … α_{M−2}``, ``(m, M − 3)``.
+    Every step that ends at ``(q_to, v_to)`` is so followed invariantly by every step
+    built from it: the motion primitives of a library (docs/theory.md §11.1).
+    """
+    inner = np.asarray(inner, dtype=float)
+    big_m = inner.shape[1] + 3
+    q_plus, _ = walker.relabel(np.asarray(q_from, dtype=float), np.zeros(walker.n))
+    dq_plus = strike(walker, q_from, v_from)[1]
+    th_plus, th_minus = float(c @ q_plus), float(c @ q_to)
+    if not th_plus < th_minus:
+        raise ValueError(f"the step would start at θ⁺ = {th_plus:.4g} ≥ θ⁻ = {th_minus:.4g}")
+    rate = float(c @ dq_plus)
+    if not (math.isfinite(rate) and rate > 0.0):
+        raise ValueError("the impact into this configuration reverses the walker")
+    span = th_minus - th_plus
+    a0 = h0 @ q_plus
+    a1 = a0 + span / (big_m * rate) * (h0 @ dq_plus)
+    a_end = h0 @ np.asarray(q_to, dtype=float)
+    a_pre = a_end - span / big_m * (h0 @ np.asarray(v_to, dtype=float))
+    coefficients = np.column_stack([a0, a1, inner, a_pre, a_end])
+    return VirtualConstraint(h0, c, th_plus, th_minus, coefficients)
+
+
+__all__ = ["constraint_from_design", "design_of", "design_size", "feet_apart",
+           "initial_design", "standing_configuration", "transition_constraint"]

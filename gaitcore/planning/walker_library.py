@@ -1,0 +1,314 @@
+"""Motion primitives for any walker: impact-invariant Bézier HZD steps between foot
+configurations [MU13; WGC07 §6.3] (docs/theory.md §11.1, §13.6).
+
+The compass gait's configuration (both feet on the ground) fixes its joints; a walker with
+more joints needs a posture too. For every configuration ``(step_length, height_change)``
+this module fixes one pre-impact posture ``q⁻`` and one velocity direction ``v``
+(``c v = 1``): on flat ground those of the gait optimiser's periodic gait for that step
+length (:func:`~gaitcore.vhc.optimize.optimize_gait`, each search warm-started from the
+previous, shorter step's optimum), and for a height change the nearest posture (least
+change of every joint, the landing leg's hip-to-foot length kept) that puts the swing
+foot on the raised or lowered foothold.
+
+A primitive ``(a → b)`` leaves ``a``'s impact on its manifold and ends at ``b``'s posture
+and direction (:func:`~gaitcore.vhc.gait_design.transition_constraint`), so every pair
+that may follow each other is impact-invariant and ``δ`` depends on ``b`` alone. Its inner
+Bézier columns are those of the optimal gaits: the straight line between its second and
+second-last column plus the optimal gaits' deviation from theirs (the mean of ``a``'s and
+``b``'s), scaled by each of ``spec.shapes`` — more or less bend (a knee's flexion, a
+leg's swing), hence more or less energy put back, which gives the planner its choice of
+speeds. Each primitive keeps its ``Γ, Ψ``, admissible interval (every motor's torque
+limit, the normal force, friction) and ``δ``: the interval index, the backward recursion,
+the viability map and the planners work on it unchanged.
+"""
+
+from __future__ import annotations
+
+import os
+from collections.abc import Callable
+from concurrent.futures import ProcessPoolExecutor
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+from scipy.optimize import least_squares
+
+from gaitcore.model.walker import Walker
+from gaitcore.planning.library import (
+    MAX_CONFIGURATIONS,
+    TABLE,
+    PrimitiveLibrary,
+    assemble,
+    touchdown_from,
+)
+from gaitcore.vhc.gait_design import design_of, transition_constraint
+from gaitcore.vhc.hzd import hybrid_zero_dynamics
+from gaitcore.vhc.hzd_interval import hzd_admissible_interval
+from gaitcore.vhc.invariance import strike
+from gaitcore.vhc.optimize import GaitLimits, optimize_gait
+from gaitcore.vhc.outputs import VirtualConstraint
+from gaitcore.vhc.zero_dynamics import SingularConstraintError
+
+Progress = Callable[[int, int], None]
+
+
+@dataclass(frozen=True)
+class GaitLibrarySpec:
+    """How to build a library for a general walker.
+
+    Attributes:
+        step_lengths: horizontal foot displacements [m], strictly increasing, > 0.
+        height_changes: vertical foot displacements [m], strictly increasing.
+        shapes: scalings of the optimal gaits' inner bend, one primitive each per pair.
+        speed: the optimiser's target speed [m/s] (None: free).
+        limits: the optimiser's limits (friction, clearance, torque).
+        mu: friction coefficient of the primitives' intervals (None: not checked).
+        min_normal_force: least stance normal force [N] (None: not checked).
+        torque_limit: ``|u_j|`` bound of the intervals [N·m] (None: the walker's own).
+        grid: zero-dynamics grid points per primitive.
+        min_step_length: the simulator's guard ignores the swing foot until it is this
+            far ahead of the stance foot [m].
+        degree: Bézier degree of every output.
+        pairs: explicit configurations instead of the grid (not supported: None).
+    """
+
+    step_lengths: tuple[float, ...] = (0.3, 0.35, 0.4)
+    height_changes: tuple[float, ...] = (-0.05, -0.025, 0.0, 0.025, 0.05)
+    shapes: tuple[float, ...] = (1.0, 0.5, 1.5)
+    speed: float | None = None
+    limits: GaitLimits = field(default_factory=GaitLimits)
+    mu: float | None = 0.6
+    min_normal_force: float | None = 0.0
+    torque_limit: float | None = None
+    grid: int = 401
+    min_step_length: float = 0.05
+    degree: int = 5
+    pairs: None = None
+
+    def __post_init__(self) -> None:
+        for name in ("step_lengths", "height_changes", "shapes"):
+            arr = np.asarray(getattr(self, name), dtype=float)
+            if arr.ndim != 1 or arr.size < 1 or not np.all(np.isfinite(arr)):
+                raise ValueError(f"{name} must be a non-empty list of finite numbers")
+            if name != "shapes" and np.any(np.diff(arr) <= 0):
+                raise ValueError(f"{name} must be strictly increasing, got {arr.tolist()}")
+            object.__setattr__(self, name, tuple(float(v) for v in arr))
+        if min(self.step_lengths) <= 0:
+            raise ValueError("step_lengths must all be > 0")
+        n = len(self.step_lengths) * len(self.height_changes)
+        if n > MAX_CONFIGURATIONS:
+            raise ValueError(f"at most {MAX_CONFIGURATIONS} configurations, got {n}")
+        if not (isinstance(self.grid, int) and 51 <= self.grid <= 5001):
+            raise ValueError(f"grid must be an integer in [51, 5001], got {self.grid!r}")
+        if not (isinstance(self.degree, int) and self.degree >= 4):
+            raise ValueError(f"degree must be an integer ≥ 4, got {self.degree!r}")
+        if not isinstance(self.limits, GaitLimits):
+            raise ValueError("limits must be a GaitLimits")
+        if self.pairs is not None:
+            raise ValueError("pairs: a general walker's library takes the grid only")
+
+    @property
+    def configurations(self) -> np.ndarray:
+        """``(step_length, height_change)`` of every configuration, shape ``(C, 2)``."""
+        lengths, heights = np.meshgrid(self.step_lengths, self.height_changes, indexing="ij")
+        return np.column_stack([lengths.ravel(), heights.ravel()])
+
+    def to_dict(self) -> dict:
+        out = {k: getattr(self, k) for k in ("step_lengths", "height_changes", "shapes",
+                                             "speed", "mu", "min_normal_force",
+                                             "torque_limit", "grid", "min_step_length",
+                                             "degree")}
+        lim = self.limits
+        out["limits"] = {"mu": lim.mu, "min_clearance": lim.min_clearance,
+                         "torque_limits": lim.torque_limits, "margin": lim.margin,
+                         "max_multiplier": lim.max_multiplier, "swing_path": lim.swing_path}
+        return out
+
+    @classmethod
+    def from_dict(cls, d: dict) -> GaitLibrarySpec:
+        d = dict(d)
+        lim = dict(d.pop("limits"))
+        if isinstance(lim.get("torque_limits"), list):
+            lim["torque_limits"] = tuple(lim["torque_limits"])
+        rest: dict[str, Any] = {k: tuple(v) if isinstance(v, list) else v
+                                for k, v in d.items()}
+        return cls(limits=GaitLimits(**lim), **rest)
+
+
+@dataclass(frozen=True)
+class _Posture:
+    """One configuration's pre-impact posture and velocity direction, and the inner
+    columns' deviation of its optimal gait from the straight line."""
+
+    q: np.ndarray
+    v: np.ndarray
+    bend: np.ndarray
+
+
+def _line(a: np.ndarray) -> np.ndarray:
+    """The inner columns ``α_2 … α_{M−2}`` on the straight line from ``α_1`` to
+    ``α_{M−1}`` (evenly spaced, as the Bézier control points are)."""
+    big_m = a.shape[1] - 1
+    t = (np.arange(2, big_m - 1) - 1.0) / (big_m - 2.0)
+    return a[:, [1]] + (a[:, [big_m - 1]] - a[:, [1]]) * t
+
+
+def _bend(vc: VirtualConstraint) -> np.ndarray:
+    """``α_2 … α_{M−2}`` minus the straight line from ``α_1`` to ``α_{M−1}``."""
+    a = np.asarray(vc.coefficients)
+    return a[:, 2:vc.degree - 1] - _line(a)
+
+
+def optimal_gaits(walker: Walker, spec: GaitLibrarySpec, progress: Progress | None = None
+                  ) -> list[VirtualConstraint]:
+    """The optimiser's periodic gait for every step length, each search warm-started
+    from the previous optimum (neighbouring configurations have neighbouring gaits)."""
+    gaits: list[VirtualConstraint] = []
+    initial = None
+    for i, length in enumerate(spec.step_lengths):
+        g = optimize_gait(walker, step_length=length, speed=spec.speed, limits=spec.limits,
+                          degree=spec.degree, initial=initial)
+        if not g.ok and initial is not None:  # a warm start can stall: try the generic one
+            g = optimize_gait(walker, step_length=length, speed=spec.speed,
+                              limits=spec.limits, degree=spec.degree)
+        if not g.ok or g.constraint is None:
+            raise ValueError(f"walker {walker.name!r}: no periodic gait of step length "
+                             f"{length} m meets the limits: {g.reason}")
+        gaits.append(g.constraint)
+        initial = design_of(walker, g.constraint)
+        if progress:
+            progress(i + 1, len(spec.step_lengths))
+    return gaits
+
+
+def _posture(walker: Walker, vc: VirtualConstraint, length: float, height: float
+             ) -> _Posture:
+    """The nearest posture to ``vc``'s pre-impact one with the swing foot at
+    ``(length, height)`` and the landing leg's hip-to-foot length (as near as it can
+    be); the direction and bend of ``vc``."""
+    q0 = np.asarray(vc.end)
+    hip0, foot0 = walker.points_world(q0, ("hip", "swing_foot"))
+    reach = float(np.hypot(*(foot0 - hip0)))
+
+    def residual(q):
+        hip, foot = walker.points_world(q, ("hip", "swing_foot"))
+        # The landing leg keeps its hip-to-foot length: after the impact the new stance
+        # leg is as extended as on flat ground (else a step up starts crouched).
+        return np.concatenate([100.0 * (foot - [length, height]),
+                               [10.0 * (np.hypot(*(foot - hip)) - reach)], q - q0])
+
+    q = least_squares(residual, q0, xtol=1e-14, ftol=1e-14, gtol=1e-14).x
+    target = np.array([length, height])
+    for _ in range(50):  # onto the foothold exactly: least-norm Newton steps
+        err = walker.points_world(q, ("swing_foot",))[0] - target
+        if np.hypot(*err) <= 1e-13:
+            break
+        q = q - np.linalg.pinv(walker.point_jacobians(q, ("swing_foot",))[0]) @ err
+    foot = walker.points_world(q, ("swing_foot",))[0]
+    if np.hypot(*(foot - [length, height])) > 1e-9:
+        raise ValueError(f"walker {walker.name!r} cannot put its swing foot at "
+                         f"({length}, {height}) m")
+    v = vc.tangent(np.asarray(vc.theta_minus))
+    return _Posture(q=q, v=v / float(vc.c @ v), bend=_bend(vc))
+
+
+def _analyse(args) -> dict:
+    """Everything the library stores about primitive ``(a → b)`` of shape ``s``."""
+    walker, spec, a, b, s, pa, pb, h0, c = args
+    row: dict = {"start": a, "end": b, "shape": s}
+    try:
+        draft = transition_constraint(walker, h0, c, pa.q, pa.v, pb.q, pb.v,
+                                      np.zeros((h0.shape[0], spec.degree - 3)))
+        coeffs = np.array(draft.coefficients)
+        coeffs[:, 2:spec.degree - 1] = _line(coeffs) + spec.shapes[s] * 0.5 * (pa.bend
+                                                                                + pb.bend)
+        vc = draft.with_coefficients(coeffs)
+        zd = hybrid_zero_dynamics(walker, vc, num=spec.grid)
+    except (ValueError, SingularConstraintError, np.linalg.LinAlgError):
+        return row | {"feasible": False}
+    limits = None if spec.torque_limit is None else np.full(h0.shape[0], spec.torque_limit)
+    iv = hzd_admissible_interval(zd, torque_limits=limits,
+                                 min_normal_force=spec.min_normal_force, mu=spec.mu)
+    pick = np.linspace(0, zd.theta.size - 1, TABLE).round().astype(int)
+    path = zd.swing_foot
+    row.update(theta0=vc.theta_plus, thetaf=vc.theta_minus, coefficients=vc.coefficients,
+               feasible=bool(iv.feasible), gamma_f=zd.Gamma_f, psi_f=zd.Psi_f,
+               z_lo=iv.z_lo, z_hi=iv.z_hi, lower_limit=iv.lower_limit,
+               upper_limit=iv.upper_limit, theta_table=zd.theta[pick],
+               gamma_table=zd.Gamma[pick], psi_table=zd.Psi[pick],
+               torque_z=zd.torque_z[pick], torque_0=zd.torque_0[pick],
+               kinetic_f=float(zd.kinetic[-1]), potential_f=float(zd.potential[-1]),
+               foot_path=path[pick], touchdown_from=touchdown_from(path, spec))
+    return row
+
+
+def build_walker_library(walker: Walker, spec: GaitLibrarySpec | None = None, *,
+                         gaits: list[VirtualConstraint] | None = None,
+                         workers: int | None = None, progress: Progress | None = None
+                         ) -> PrimitiveLibrary:
+    """Design and analyse every primitive ``(a → b)`` of ``spec``'s configurations for
+    ``walker`` (module docstring).
+
+    Args:
+        walker: the walker (one degree of underactuation, mirror data for the impact).
+        spec: the configurations and design choices (default :class:`GaitLibrarySpec`).
+        gaits: the optimal flat gaits per step length, if already found
+            (:func:`optimal_gaits`); else they are found first.
+        workers: processes for the analysis; default all cores, 1 runs here.
+        progress: called as ``progress(done, total)`` as primitives complete.
+    """
+    if not isinstance(walker, Walker):
+        raise ValueError("walker must be a Walker (a compass gait uses build_library)")
+    spec = GaitLibrarySpec() if spec is None else spec
+    gaits = optimal_gaits(walker, spec) if gaits is None else list(gaits)
+    if len(gaits) != len(spec.step_lengths):
+        raise ValueError(f"gaits: one per step length ({len(spec.step_lengths)}), got "
+                         f"{len(gaits)}")
+    configs = spec.configurations
+    n_h = len(spec.height_changes)
+    postures = [_posture(walker, gaits[i // n_h], *configs[i]) for i in range(len(configs))]
+    h0, c = np.asarray(gaits[0].H0), np.asarray(gaits[0].c)
+    n = len(configs)
+    jobs = [(walker, spec, a, b, s, postures[a], postures[b], h0, c) for a in range(n)
+            for b in range(n) for s in range(len(spec.shapes))]
+    workers = (os.cpu_count() or 1) if workers is None else int(workers)
+    if workers < 1:
+        raise ValueError(f"workers must be ≥ 1, got {workers}")
+    rows: list[dict] = []
+    if workers == 1:
+        results = map(_analyse, jobs)
+        for row in results:
+            rows.append(row)
+            if progress:
+                progress(len(rows), len(jobs))
+    else:
+        with ProcessPoolExecutor(max_workers=workers) as pool:
+            for row in pool.map(_analyse, jobs, chunksize=max(1, len(jobs) // (8 * workers))):
+                rows.append(row)
+                if progress:
+                    progress(len(rows), len(jobs))
+    # δ into b = c Δ(q⁻_b) v_b: the phase rate after the impact per unit θ̇⁻.
+    delta = np.array([float(c @ strike(walker, p.q, p.v)[1]) for p in postures])
+    return assemble(walker, spec, configs, delta, rows, coefficient_shape=(h0.shape[0],
+                                                                          spec.degree + 1),
+                    torque_shape=(TABLE, h0.shape[0]), outputs=h0, phase=c)
+
+
+def flat_start(library: PrimitiveLibrary, step_length: float) -> tuple[int, float]:
+    """A brisk start: the configuration of ``step_length`` on flat ground and the highest
+    fixed point of its periodic primitives cut to their intervals (θ̇⁺² [rad²/s²])."""
+    c = library.configuration_of(step_length, 0.0)
+    if c is None:
+        raise ValueError(f"the library has no flat configuration of {step_length} m")
+    k = np.flatnonzero((library.start == c) & (library.end == c) & library.feasible)
+    if k.size == 0:
+        raise ValueError(f"no feasible periodic primitive at {step_length} m")
+    step = library.step_map(k)
+    k = k[step.multiplier() < 1]
+    if k.size == 0:
+        raise ValueError(f"no stable periodic primitive at {step_length} m")
+    z = np.clip(library.step_map(k).fixed_point(), library.z_lo[k], library.z_hi[k])
+    return int(c), float(np.max(z))
+
+
+__all__ = ["GaitLibrarySpec", "build_walker_library", "flat_start", "optimal_gaits"]
