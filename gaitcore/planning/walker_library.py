@@ -189,13 +189,17 @@ def _posture(walker: Walker, vc: VirtualConstraint, length: float, height: float
     q0 = np.asarray(vc.end)
     hip0, foot0 = walker.points_world(q0, ("hip", "swing_foot"))
     reach = float(np.hypot(*(foot0 - hip0)))
+    rise = 10.0 if height > 0.0 else 0.0
 
     def residual(q):
         hip, foot = walker.points_world(q, ("hip", "swing_foot"))
-        # The landing leg keeps its hip-to-foot length: after the impact the new stance
-        # leg is as extended as on flat ground (else a step up starts crouched).
+        # The landing leg keeps its hip-to-foot length, and the hip rises with a raised
+        # foothold: after the impact the new stance leg is as extended as on flat ground
+        # and the hip as far behind it (else a step up starts crouched, with the hip far
+        # back, and needs much more speed to get over). Down, the joints change least.
         return np.concatenate([100.0 * (foot - [length, height]),
-                               [10.0 * (np.hypot(*(foot - hip)) - reach)], q - q0])
+                               [10.0 * (np.hypot(*(foot - hip)) - reach)],
+                               rise * (hip - hip0 - [0.0, height]), q - q0])
 
     q = least_squares(residual, q0, xtol=1e-14, ftol=1e-14, gtol=1e-14).x
     target = np.array([length, height])
