@@ -1,5 +1,5 @@
-"""Compiled kernels of the viability map: swing checks over piecewise-flat terrain and
-the union of viable intervals, in plain loops.
+"""Compiled kernels of the viability map (docs/theory.md §11.7): swing checks over
+piecewise-flat terrain and the union of viable intervals, in plain loops.
 
 The swing checks are the foothold rules of :class:`~gaitcore.planning.footholds.Footholds`.
 Every test is the one :meth:`Footholds.swing` makes, operation for operation (the same

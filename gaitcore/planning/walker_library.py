@@ -1,5 +1,5 @@
 """Motion primitives for any walker: impact-invariant Bézier HZD steps between foot
-configurations [MU13; WGC07 §6.3] (docs/theory.md §11.1, §13.6).
+configurations [MU13; WGC07 §6.3] (docs/theory.md §11.6, §13.6).
 
 The compass gait's configuration (both feet on the ground) fixes its joints; a walker with
 more joints needs a posture too. For every configuration ``(step_length, height_change)``

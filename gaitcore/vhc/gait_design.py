@@ -105,7 +105,7 @@ def transition_constraint(walker: Walker, h0: np.ndarray, c: np.ndarray, q_from:
     [WGC07 §6.3] (its ``q⁺`` and ``q̇⁺`` lie on this step's manifold), the last two give
     ``Φ(θ⁻) = q_to`` and ``Φ'(θ⁻) = v_to``; ``inner`` is ``α_2 … α_{M−2}``, ``(m, M − 3)``.
     Every step that ends at ``(q_to, v_to)`` is so followed invariantly by every step
-    built from it: the motion primitives of a library (docs/theory.md §11.1).
+    built from it: the motion primitives of a library (docs/theory.md §11.6).
     """
     inner = np.asarray(inner, dtype=float)
     big_m = inner.shape[1] + 3
