@@ -130,6 +130,7 @@ class _Search:
         m = library.model
         self.weight = m.total_mass * m.gravity
         self.l_max = float(self.lengths.max())
+        self.ahead = np.linspace(0.0, 2.0 * self.l_max, 9)  # the terrain looked ahead at
         self.step_cost = 1.0 if cost == "steps" else self._typical_cost()
         self.proof: str | None = None  # why no plan can exist, when that is proved
         self._nominal()
@@ -268,10 +269,15 @@ class _Tree:
 
     def add(self, parent: int, prim: int, x: float, h: float, config: int, z: float,
             z_minus: float, g: float, depth: int) -> int:
-        for name, v in (("parent", parent), ("prim", prim), ("x", x), ("h", h),
-                        ("config", config), ("z", z), ("z_minus", z_minus), ("g", g),
-                        ("depth", depth)):
-            getattr(self, name).append(v)
+        self.parent.append(parent)
+        self.prim.append(prim)
+        self.x.append(x)
+        self.h.append(h)
+        self.config.append(config)
+        self.z.append(z)
+        self.z_minus.append(z_minus)
+        self.g.append(g)
+        self.depth.append(depth)
         return len(self.parent) - 1
 
 
@@ -490,7 +496,7 @@ def _viability(search: _Search, viable: np.ndarray, ks, xs, hs, zs, zm, depth
     keep = (zs >= lo) & (zs <= hi)
     width = np.where(np.isfinite(hi - lo) & (hi > lo), hi - lo, 1.0)
     margin = np.clip(np.minimum(zs - lo, hi - zs) / width, 0.0, 0.5)
-    ahead = np.linspace(0.0, 2.0 * search.l_max, 9)
+    ahead = search.ahead
     climb = np.max(search.terrain.height(xs[:, None] + ahead[None, :]), axis=1) - hs
     kinetic = lib.kinetic_f[ks] * zm
     short = np.maximum(0.0, search.weight * climb - kinetic) / search.k_scale
