@@ -511,7 +511,7 @@ def assemble(model: CompassGait | Walker, spec: Any, configs: np.ndarray, delta:
              phase: np.ndarray | None = None) -> PrimitiveLibrary:
     """The library of the analysed primitives ``rows`` (infeasible ones keep NaN rows)."""
     k = len(rows)
-    out: dict[str, np.ndarray] = {
+    out: dict[str, Any] = {
         "start": np.array([r["start"] for r in rows], dtype=int),
         "end": np.array([r["end"] for r in rows], dtype=int),
         "shape": np.array([r["shape"] for r in rows], dtype=int),

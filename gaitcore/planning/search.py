@@ -143,9 +143,10 @@ class _Search:
         ``x`` are cut to the configuration and the speed."""
         lib = self.lib
         i = None if vmap is None else vmap.index(x)
-        if i is not None and vmap.moves[i] is not None:
-            ks = vmap.moves[i]
-            ks = ks[(lib.start[ks] == config) & (lib.z_lo[ks] <= z) & (z <= lib.z_hi[ks])]
+        moves = None if vmap is None or i is None else vmap.moves[i]
+        if moves is not None:
+            ks = moves[(lib.start[moves] == config) & (lib.z_lo[moves] <= z)
+                       & (z <= lib.z_hi[moves])]
             if ks.size == 0:
                 return None
             ends = lib.end[ks]
@@ -308,8 +309,8 @@ def plan(library: PrimitiveLibrary, terrain: Terrain, start: PlanStart, goal: Go
     t0 = time.perf_counter()
     search = _Search(library, terrain, rules, cost, goal)
     tree = _Tree([], [], [], [], [], [], [], [], [])
-    tree.add(-1, -1, start.x, float(terrain.height(start.x)), start.configuration, start.z,
-             math.nan, 0.0, 0)
+    tree.add(-1, -1, start.x, float(terrain.height(np.asarray(start.x))), start.configuration,
+             start.z, math.nan, 0.0, 0)
     run = _greedy if planner == "greedy" else _best_first
     deadline = math.inf if time_limit is None else t0 + time_limit
     found, expanded, why = run(search, tree, planner, max_nodes, deadline, z_resolution,
@@ -473,6 +474,7 @@ def _best_first(search: _Search, tree: _Tree, planner: str, max_nodes: int, dead
         else:
             # The terrain's viable sets replace the library's hull as the pruning rule:
             # they are exact up to the goal, where the hull would still ask for a future.
+            assert viable is not None and vmap is not None  # set above for this planner
             h, _ = _viability(search, viable, ks, xs, hs, zs, zm, depth)
             keep = vmap.contains(xs, ends, zs)
         for j in np.flatnonzero(keep):

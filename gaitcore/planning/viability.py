@@ -77,7 +77,8 @@ class ViabilityMap:
         s = self.sets[i, configuration]
         return s[~np.isnan(s[:, 0])]
 
-    def contains(self, x: np.ndarray, configuration: np.ndarray, z: np.ndarray) -> np.ndarray:
+    def contains(self, x: float | np.ndarray, configuration: int | np.ndarray,
+                 z: float | np.ndarray) -> np.ndarray:
         """Whether each ``z`` lies in ``V(x, a)``: True at or beyond the target, False
         off the lattice."""
         x, a, z = np.broadcast_arrays(np.asarray(x, float), np.asarray(configuration, int),
