@@ -18,7 +18,9 @@ from numba.core.caching import UserProvidedCacheLocator
 
 #: The modules whose compiled functions call one another.
 MODULES = ("batch", "compass_kernel", "controllers", "events_kernel", "integrator", "kernel",
-           "terrain_kernel")
+           "terrain_kernel", "walker_kernel")
+#: Kernels of other packages compiled into these (their edits drop these caches too).
+CALLED = ("../model/kernels.py", "../vhc/hzd_kernel.py")
 _STAMP = "gaitcore-kernels.sha256"
 
 
@@ -29,6 +31,11 @@ def _digest(here: Path) -> str:
             h.update((here / f"{name}.py").read_bytes())
         except OSError:
             h.update(name.encode())
+    for rel in CALLED:
+        try:
+            h.update((here / rel).read_bytes())
+        except OSError:
+            h.update(rel.encode())
     return h.hexdigest()
 
 

@@ -16,8 +16,9 @@ from numba import njit
 
 from gaitcore.model.compass import CompassGait
 
-#: Slots of :func:`compass_params`.
-K11, K12, MLB, G1, G2, LEG, MASS, COM_A, COM_B, HIP_MASS, TOTAL = range(11)
+#: Slots of :func:`compass_params`; ``KIND`` is 0 for the compass gait (the kind of walker
+#: array, :mod:`gaitcore.hybrid.walker_kernel`).
+K11, K12, MLB, G1, G2, LEG, MASS, COM_A, COM_B, HIP_MASS, TOTAL, KIND = range(12)
 
 
 def compass_params(model: CompassGait) -> np.ndarray:
@@ -25,7 +26,7 @@ def compass_params(model: CompassGait) -> np.ndarray:
     m, l, b = model.leg_mass, model.leg_length, model.leg_com_from_hip
     a, g, mh = model.leg_com_from_foot, model.gravity, model.hip_mass
     i1, i2 = model.leg_inertia + m * a * a, model.leg_inertia
-    out = np.zeros(11)
+    out = np.zeros(12)
     out[K11] = i1 + i2 + mh * l * l + m * (l * l + b * b)
     out[K12] = i2 + m * b * b
     out[MLB] = m * l * b

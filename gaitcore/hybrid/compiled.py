@@ -11,39 +11,69 @@ import numpy as np
 
 from gaitcore.hybrid import kernel
 from gaitcore.hybrid.compass_kernel import compass_params
-from gaitcore.hybrid.controllers import controller_arrays, is_compiled_controller
+from gaitcore.hybrid.controllers import (
+    controller_arrays,
+    general_controller_arrays,
+    is_compiled_controller,
+)
 from gaitcore.hybrid.impact import impact_map
 from gaitcore.hybrid.swing import GuardRule, SwingEvents
 from gaitcore.hybrid.terrain_kernel import terrain_arrays
+from gaitcore.hybrid.walk_data import general, ground_reactions, n_motors, outputs_of
+from gaitcore.hybrid.walker_kernel import walker_params
 from gaitcore.model.compass import CompassGait
+from gaitcore.model.walker import Walker
 from gaitcore.terrain.profiles import Blocks, Flat, Polyline, Slope, SteppingStones, Terrain
 
 _STATUS_ORDER = ("steps_done", "fell", "walked_backwards", "tripped", "forbidden_foothold",
-                 "invalid_impact", "time_limit", "integration_failed", "tripped", "stopped")
+                 "invalid_impact", "time_limit", "integration_failed", "tripped", "stopped",
+                 "fell")
 #: ``on_step`` returned ``False``: set here, never by the kernel.
-STOPPED = len(_STATUS_ORDER) - 1
+STOPPED = 9
 _TERRAINS = (Flat, Slope, Blocks, SteppingStones, Polyline)
 
 
-def can_compile(model: object, terrain: Terrain, controller: object) -> bool:
+def can_compile(model: object, terrain: Terrain, controller: object,
+                rule: GuardRule = GuardRule()) -> bool:
     """Whether the compiled path runs this walk (else the interpreted one does). A
-    ConstraintController built on another model than the simulated one computes its law
-    from that model's dynamics, which only the interpreted path evaluates."""
-    return (type(model) is CompassGait and type(terrain) in _TERRAINS
-            and is_compiled_controller(controller)
-            and getattr(controller, "model", model) == model)
+    constraint controller built on another model than the simulated one computes its law
+    from that model's dynamics, which only the interpreted path evaluates; a general
+    walker runs passive, :class:`JointPD` (fitting its motors) and ``HZDController``."""
+    if type(terrain) not in _TERRAINS or not is_compiled_controller(controller):
+        return False
+    if type(model) is CompassGait:
+        if type(controller).__name__ == "HZDController":
+            return False
+        if type(controller).__name__ == "ConstraintController":
+            # its law is the compass's closed form, which the lift-off check's general
+            # walker does not carry
+            return controller.model == model and not rule.lift_off(model)  # type: ignore
+        return True
+    if not isinstance(model, Walker) or model.mirror is None:
+        return False
+    if type(controller).__name__ == "HZDController":
+        return controller.walker is model  # type: ignore[union-attr]
+    if type(controller).__name__ == "JointPD":
+        return controller.size in (1, len(model.actuated))  # type: ignore[union-attr]
+    return controller is None
 
 
-def problem(model: CompassGait, terrain: Terrain, controller: object, rule: GuardRule,
-            ) -> tuple:
+def problem(model: CompassGait | Walker, terrain: Terrain, controller: object,
+            rule: GuardRule) -> tuple:
     """The kernel's problem tuple ``(walker, controller, terrain, rule)``."""
+    lift = rule.lift_off(model)
     rule_arr = np.array([rule.min_step_length, rule.min_hip_height,
-                         float(rule.check_swing_path)])
+                         float(rule.check_swing_path), float(lift)])
+    if isinstance(model, CompassGait) and lift:  # the lift-off check needs the link tree
+        model = general(model)
+    if isinstance(model, Walker):
+        return (walker_params(model), general_controller_arrays(model, controller),
+                terrain_arrays(terrain), rule_arr)
     return (compass_params(model), controller_arrays(controller), terrain_arrays(terrain),
             rule_arr)
 
 
-def run(model: CompassGait, q0: np.ndarray, dq0: np.ndarray, terrain: Terrain,
+def run(model: CompassGait | Walker, q0: np.ndarray, dq0: np.ndarray, terrain: Terrain,
         controller: object, steps: int, t_max: float, foot: np.ndarray, rule: GuardRule,
         rtol: float, atol: float, sample_dt: float | None, on_step=None):
     """Walk with the kernel; returns the raw ``(status, t, x, foot, records, samples)``.
@@ -60,12 +90,13 @@ def run(model: CompassGait, q0: np.ndarray, dq0: np.ndarray, terrain: Terrain,
         return kernel.walk(P, x, fx, fy, int(steps), float(t_max), float(rtol), float(atol),
                            dt)
     own = getattr(controller, "on_step", None)
+    nq, m = x.size // 2, n_motors(model)
     t, recs, samples = 0.0, [], []
     code = kernel.STEPS_DONE
     for k in range(int(steps)):
         if own is not None:
-            own(k, t, x[:2].copy(), x[2:].copy())
-        if on_step(k, t, x[:2].copy(), x[2:].copy()) is False:
+            own(k, t, x[:nq].copy(), x[nq:].copy())
+        if on_step(k, t, x[:nq].copy(), x[nq:].copy()) is False:
             code = STOPPED
             break
         code, t, x, feet, rec, smp = kernel.walk(P, x, fx, fy, 1, float(t_max), float(rtol),
@@ -76,50 +107,65 @@ def run(model: CompassGait, q0: np.ndarray, dq0: np.ndarray, terrain: Terrain,
         if code != kernel.STEPS_DONE:
             break
     if not samples:  # stopped before the first step: the start, as the kernel logs it
-        u0 = 0.0 if controller is None else float(controller(0.0, x[:2], x[2:]))
-        first = [[0.0, 0.0, fx, fy, u0, *x]] if sample_dt is None else []
-        samples.append(np.array(first).reshape(-1, kernel.N_SAMPLE_HEAD + x.size))
-    rec = np.full((int(steps), kernel.N_RECORD), np.nan)
+        first = np.zeros((0, 4 + m + x.size))
+        if sample_dt is None:
+            _c, _t, _x, _f, _r, first = kernel.walk(P, x, fx, fy, 0, float(t_max),
+                                                    float(rtol), float(atol), dt)
+        samples.append(first)
+    rec = np.full((int(steps), kernel.n_record(nq)), np.nan)
     done = np.concatenate(recs) if recs else rec[:0]
     rec[:done.shape[0]] = done
     return code, t, x, np.array([fx, fy]), rec, np.concatenate(samples)
 
 
-def simulate_compiled(model: CompassGait, q0: np.ndarray, dq0: np.ndarray, terrain: Terrain,
+def simulate_compiled(model: CompassGait | Walker, q0: np.ndarray, dq0: np.ndarray,
+                      terrain: Terrain,
                       controller: object, steps: int, t_max: float, foot: np.ndarray,
                       rule: GuardRule, rtol: float, atol: float, sample_dt: float | None,
                       on_step=None):
     """A :class:`~gaitcore.hybrid.simulate.Simulation` from the compiled kernel."""
+    from gaitcore.hybrid import simulate as sim
     from gaitcore.hybrid.simulate import Simulation, StepRecord, WalkStatus
 
     stepped = on_step is not None
     code, t, x, foot_final, rec, smp = run(model, q0, dq0, terrain, controller, steps,
                                            t_max, foot, rule, rtol, atol, sample_dt, on_step)
     status = WalkStatus(_STATUS_ORDER[code])
+    n, m = q0.size, n_motors(model)
     records = []
     done = rec[~np.isnan(rec[:, 0])]
+    pre, post = done[:, 5:5 + 2 * n], done[:, 5 + 2 * n:5 + 4 * n]
     if done.size:
-        lost = (model.kinetic_energy(done[:, 5:7], done[:, 7:9])
-                - model.kinetic_energy(done[:, 9:11], done[:, 11:13]))
+        lost = (model.kinetic_energy(pre[:, :n], pre[:, n:])
+                - model.kinetic_energy(post[:, :n], post[:, n:]))
     for k, r in enumerate(done):
         records.append(StepRecord(
             index=k, t_start=records[-1].t_impact if records else 0.0, t_impact=float(r[0]),
             stance_foot=r[1:3].copy(), foothold=r[3:5].copy(),
             q_start=records[-1].q_post if records else q0,
             dq_start=records[-1].dq_post if records else dq0,
-            q_pre=r[5:7].copy(), dq_pre=r[7:9].copy(), q_post=r[9:11].copy(),
-            dq_post=r[11:13].copy(), impulse=r[13:15].copy(), energy_lost=float(lost[k])))
+            q_pre=pre[k, :n].copy(), dq_pre=pre[k, n:].copy(), q_post=post[k, :n].copy(),
+            dq_post=post[k, n:].copy(), impulse=r[5 + 4 * n:7 + 4 * n].copy(),
+            energy_lost=float(lost[k])))
     k_last = len(records) if status is not WalkStatus.INVALID_IMPACT else len(records) - 1
-    message = _message(model, terrain, rule, status, code == kernel.TRIPPED_INSIDE, k_last,
-                       t, x, foot_final, t_max, steps, records)
+    if code == kernel.LIFTED_OFF:
+        message = sim.lift_message(k_last)
+    else:
+        message = _message(model, terrain, rule, status, code == kernel.TRIPPED_INSIDE,
+                           k_last, t, x, foot_final, t_max, steps, records)
     if not stepped and controller is not None and hasattr(controller, "on_step"):
-        controller.on_step(min(k_last, steps - 1), t, x[:2], x[2:])
-    qs, dqs = smp[:, kernel.N_SAMPLE_HEAD:kernel.N_SAMPLE_HEAD + 2], smp[:, -2:]
+        controller.on_step(min(k_last, steps - 1), t, x[:n], x[n:])
+    u = smp[:, 4:4 + m].copy()
+    qs, dqs = smp[:, 4 + m:4 + m + n], smp[:, 4 + m + n:]
     feet = smp[:, 2:4]
+    step = smp[:, 1].astype(int)
     return Simulation(status=status, message=message, steps=tuple(records), t=smp[:, 0],
-                      q=qs, dq=dqs, torque=smp[:, 4], energy=model.energy(qs, dqs, feet[:, 1]),
-                      step=smp[:, 1].astype(int), stance_foot=feet, q_final=x[:2].copy(),
-                      dq_final=x[2:].copy(), stance_foot_final=foot_final, t_final=float(t))
+                      q=qs, dq=dqs, torque=u[:, 0].copy(),
+                      energy=model.energy(qs, dqs, feet[:, 1]), step=step, stance_foot=feet,
+                      q_final=x[:n].copy(), dq_final=x[n:].copy(),
+                      stance_foot_final=foot_final, t_final=float(t), torques=u,
+                      ground_reaction=ground_reactions(model, qs, dqs, u),
+                      outputs=outputs_of(controller, qs, dqs, step))
 
 
 def _message(model, terrain, rule, status, inside, k, t, x, foot, t_max, steps, records) -> str:
@@ -135,13 +181,14 @@ def _message(model, terrain, rule, status, inside, k, t, x, foot, t_max, steps, 
     if status is sim.WalkStatus.TIME_LIMIT:
         return f"reached t_max = {t_max} s during step {k}"
     if status is sim.WalkStatus.FELL:
-        return sim._fall_message(model, ends, x, k, rule)
+        return sim._fall_message(model, ends, x, k, rule)  # the hip (lift-off: above)
     if status is sim.WalkStatus.WALKED_BACKWARDS:
         return (f"step {k}: the stance leg stopped at q1 = {x[0]:.4f} rad and began "
                 "to rotate backwards; the walker had too little energy to vault over")
     if status is sim.WalkStatus.INVALID_IMPACT:
         fx = float(records[-1].foothold[0])
-        hit = impact_map(model, x[:2], x[2:], normal=terrain.normal(fx),
+        n = x.size // 2
+        hit = impact_map(model, x[:n], x[n:], normal=terrain.normal(fx),
                          trailing_normal=terrain.normal(foot[0]))
         return f"step {k} at x = {fx:.4f} m: {hit.message}"
     if inside:

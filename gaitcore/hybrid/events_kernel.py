@@ -2,10 +2,11 @@
 
 The same functions as :class:`gaitcore.hybrid.swing.SwingEvents` (each a falling zero):
 the guard ``max(clearance, stance_x + min_step_length − swing_x)``, the fall of the hip,
-the stance leg turning back, and the swing foot inside terrain that rises above the
-stance foot's ground (:func:`scuff`); plus the guard's rate, whose rising zeros are the
-guard's local minima. ``mp, tr, rule``: the walker's and the terrain's arrays and
-``(min_step_length, min_hip_height)``.
+the stance leg turning back, the swing foot inside terrain that rises above the
+stance foot's ground (:func:`scuff`) and the stance foot lifting off (:func:`lift`); plus
+the guard's rate, whose rising zeros are the guard's local minima. ``mp, cf, row, tr,
+rule``: the walker's, the controller's (and its constraint) and the terrain's arrays
+and ``(min_step_length, min_hip_height, check_swing_path, check_lift_off)``.
 """
 
 from __future__ import annotations
@@ -15,15 +16,19 @@ import math
 import numpy as np
 from numba import njit
 
-from gaitcore.hybrid.compass_kernel import LEG, hip, swing_foot
+from gaitcore.hybrid import walker_kernel as wk
+from gaitcore.hybrid.compass_kernel import KIND, LEG
+from gaitcore.hybrid.controllers import general_torques
 from gaitcore.hybrid.integrator import EPS, evaluate
-from gaitcore.hybrid.terrain_kernel import contact_height, height, slope
+from gaitcore.hybrid.terrain_kernel import contact_height, height, normal, slope
+from gaitcore.hybrid.walker_kernel import hip, swing_foot
+from gaitcore.model.kernels import MASS, stance_force
 
-GUARD, FALL, BACKWARDS, SCUFF = range(4)
-N_EVENTS = 4
+GUARD, FALL, BACKWARDS, SCUFF, LIFT = range(5)
+N_EVENTS = 5
 #: Event slot of the guard's rate (its rising zeros); and two parts of the guard, its
 #: distance behind the guard line and the clearance's rate (codes for :func:`event`).
-RATE, BEHIND, CLEARANCE_RATE, CLEARANCE = 4, 5, 6, 7
+RATE, BEHIND, CLEARANCE_RATE, CLEARANCE = 5, 6, 7, 8
 #: Scuff tolerance as a fraction of the leg: the landing check's (``tripped`` beyond it).
 SCUFF_TOL = 1e-7
 
@@ -58,7 +63,26 @@ def scuff(mp, tr, rule, fx0: float, fy0: float, x) -> float:
 
 
 @njit(cache=True, error_model="numpy")
-def event(mp, tr, rule, which: int, fx0: float, fy0: float, x) -> float:
+def lift(mp, cf, row: int, tr, rule, fx0: float, x) -> float:
+    """The ground's normal force on the stance foot over the walker's weight,
+    ``F · n / (m g)``, ``n`` the terrain's normal under the foot: negative once the
+    stance foot would have to be pulled down, i.e. it lifts off (a fall). ``F`` is the
+    model kernel's ``stance_force`` under the law's torques (docs/theory.md §16).
+    A compass gait is simulated as a general walker when this check is on."""
+    if rule[3] == 0.0 or mp[KIND] == wk.COMPASS:
+        return 1.0
+    n = int(mp[wk.N])
+    parent, geom, act, bmat = wk.links(mp)
+    u = np.empty(act.size)
+    general_torques(mp, cf, row, x, parent, geom, act, u)
+    fx, fy = stance_force(parent, geom, mp[wk.GRAVITY], bmat, x[:n], x[n:], u)
+    weight = mp[wk.GRAVITY] * geom[:, MASS].sum()
+    nx, ny = normal(tr, fx0)
+    return (-fx * nx + fy * ny) / weight  # the model frame's x mirrored (world)
+
+
+@njit(cache=True, error_model="numpy")
+def event(mp, cf, row: int, tr, rule, which: int, fx0: float, fy0: float, x) -> float:
     """Event ``which`` at state ``x`` (GUARD, FALL, BACKWARDS, SCUFF, RATE, BEHIND,
     CLEARANCE_RATE or CLEARANCE)."""
     if which == GUARD:
@@ -70,7 +94,7 @@ def event(mp, tr, rule, which: int, fx0: float, fy0: float, x) -> float:
         above = min(hy - height(tr, hx), hy - fy0)
         return above - rule[1]
     if which == BACKWARDS:
-        return x[2]
+        return x[x.size // 2]  # the stance link's rate q̇[0]
     if which == BEHIND:
         return fx0 + rule[0] - swing_foot(mp, fx0, fy0, x)[0]
     if which == CLEARANCE:
@@ -79,18 +103,22 @@ def event(mp, tr, rule, which: int, fx0: float, fy0: float, x) -> float:
     if which == CLEARANCE_RATE:
         fx, _fy, vx, vy = swing_foot(mp, fx0, fy0, x)
         return vy - slope(tr, fx) * vx
+    if which == LIFT:
+        return lift(mp, cf, row, tr, rule, fx0, x)
     return scuff(mp, tr, rule, fx0, fy0, x)
 
 
 @njit(cache=True, error_model="numpy")
-def _at(mp, tr, rule, which: int, fx0: float, fy0: float, F, y_old, t_old: float, h: float,
+def _at(mp, cf, row: int, tr, rule, which: int, fx0: float, fy0: float, F, y_old,
+        t_old: float, h: float,
         t: float, buf) -> float:
     evaluate(F, y_old, t_old, h, t, buf)
-    return event(mp, tr, rule, which, fx0, fy0, buf)
+    return event(mp, cf, row, tr, rule, which, fx0, fy0, buf)
 
 
 @njit(cache=True, error_model="numpy")
-def brent(mp, tr, rule, which: int, fx0: float, fy0: float, F, y_old, t_old: float, h: float,
+def brent(mp, cf, row: int, tr, rule, which: int, fx0: float, fy0: float, F, y_old,
+          t_old: float, h: float,
           xa: float, xb: float) -> float:
     """The zero of event ``which`` on the interpolant in ``[xa, xb]`` by Brent's method
     (scipy's ``brentq``, tolerances ``4 ε`` absolute and relative, as ``solve_ivp``'s
@@ -98,8 +126,8 @@ def brent(mp, tr, rule, which: int, fx0: float, fy0: float, F, y_old, t_old: flo
     buf = np.empty(y_old.size)
     xtol = rtol = 4.0 * EPS
     xpre, xcur = xa, xb
-    fpre = _at(mp, tr, rule, which, fx0, fy0, F, y_old, t_old, h, xpre, buf)
-    fcur = _at(mp, tr, rule, which, fx0, fy0, F, y_old, t_old, h, xcur, buf)
+    fpre = _at(mp, cf, row, tr, rule, which, fx0, fy0, F, y_old, t_old, h, xpre, buf)
+    fcur = _at(mp, cf, row, tr, rule, which, fx0, fy0, F, y_old, t_old, h, xcur, buf)
     if fpre == 0.0:
         return xpre
     if fcur == 0.0:
@@ -133,17 +161,17 @@ def brent(mp, tr, rule, which: int, fx0: float, fy0: float, F, y_old, t_old: flo
             spre = scur = sbis
         xpre, fpre = xcur, fcur
         xcur += scur if abs(scur) > delta else (delta if sbis > 0.0 else -delta)
-        fcur = _at(mp, tr, rule, which, fx0, fy0, F, y_old, t_old, h, xcur, buf)
+        fcur = _at(mp, cf, row, tr, rule, which, fx0, fy0, F, y_old, t_old, h, xcur, buf)
     return xcur
 
 
 @njit(cache=True, error_model="numpy")
-def all_events(mp, tr, rule, fx0: float, fy0: float, x, out) -> None:
+def all_events(mp, cf, row: int, tr, rule, fx0: float, fy0: float, x, out) -> None:
     """Every event, and the guard's rate in slot RATE, at state ``x``."""
     g, r = guard_and_rate(mp, tr, rule, fx0, fy0, x)
     out[GUARD], out[RATE] = g, r
-    for which in (FALL, BACKWARDS, SCUFF):
-        out[which] = event(mp, tr, rule, which, fx0, fy0, x)
+    for which in (FALL, BACKWARDS, SCUFF, LIFT):
+        out[which] = event(mp, cf, row, tr, rule, which, fx0, fy0, x)
 
 
 @njit(cache=True, error_model="numpy")

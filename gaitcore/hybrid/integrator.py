@@ -10,7 +10,8 @@ them together to 1e-8; they agree to ~1e-14 on ordinary walks).
 
 The right-hand side is the swing field of :func:`field`: ``ẋ = (q̇, q̈(q, q̇, u))`` with
 the torque ``u`` of the compiled controller; ``mp`` and ``cf`` are the walker's and the
-controller's arrays, ``row`` the controller's constraint for this step.
+controller's arrays (:mod:`gaitcore.hybrid.walker_kernel`), ``row`` the controller's
+constraint for this step.
 """
 
 from __future__ import annotations
@@ -21,8 +22,9 @@ import numpy as np
 from numba import njit
 from scipy.integrate._ivp import dop853_coefficients as _dop
 
-from gaitcore.hybrid.compass_kernel import accelerations
-from gaitcore.hybrid.controllers import torque
+from gaitcore.hybrid import walker_kernel as wk
+from gaitcore.hybrid.compass_kernel import KIND, accelerations
+from gaitcore.hybrid.controllers import general_torques, torque
 
 N_STAGES = _dop.N_STAGES  # 12
 N_EXTENDED = _dop.N_STAGES_EXTENDED  # 16
@@ -38,9 +40,24 @@ _EXPONENT = -1.0 / 8.0
 EPS = float(np.finfo(float).eps)
 
 
+@njit(cache=True, error_model="numpy")
+def _general_field(mp, cf, row: int, x, out) -> None:
+    n = int(mp[wk.N])
+    parent, geom, act, bmat = wk.links(mp)
+    u = np.empty(act.size)
+    general_torques(mp, cf, row, x, parent, geom, act, u)
+    acc = wk.mk.accelerations(parent, geom, mp[wk.GRAVITY], bmat, x[:n], x[n:], u)
+    for i in range(n):
+        out[i], out[n + i] = x[n + i], acc[i]
+
+
 @njit(cache=True, inline="always", error_model="numpy")
 def field(mp, cf, row: int, t: float, x, out) -> None:
-    """``ẋ`` of the swing phase into ``out``; ``row`` selects the VHC constraint."""
+    """``ẋ`` of the swing phase into ``out``; ``row`` selects the constraint. The compass
+    gait by its closed form, any other walker by the model kernels."""
+    if mp[KIND] != wk.COMPASS:
+        _general_field(mp, cf, row, x, out)
+        return
     u = torque(mp, cf, row, x)
     a1, a2 = accelerations(mp, x[0], x[1], x[2], x[3], u)
     out[0], out[1], out[2], out[3] = x[2], x[3], a1, a2

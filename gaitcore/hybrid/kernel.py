@@ -24,8 +24,8 @@ import numpy as np
 from numba import njit
 
 from gaitcore.hybrid.cache import refresh
-from gaitcore.hybrid.compass_kernel import LEG, impact, swing_foot
-from gaitcore.hybrid.controllers import constraint_index, torque
+from gaitcore.hybrid.compass_kernel import LEG
+from gaitcore.hybrid.controllers import constraint_index, torques
 from gaitcore.hybrid.events_kernel import (
     BACKWARDS,
     BEHIND,
@@ -33,6 +33,7 @@ from gaitcore.hybrid.events_kernel import (
     CLEARANCE_RATE,
     FALL,
     GUARD,
+    LIFT,
     N_EVENTS,
     RATE,
     SCUFF,
@@ -51,14 +52,16 @@ from gaitcore.hybrid.integrator import (
     step,
 )
 from gaitcore.hybrid.terrain_kernel import contact_height, landable, normal
+from gaitcore.hybrid.walker_kernel import impact, motors, swing_foot
 
 refresh()
 
 #: Statuses, in :class:`~gaitcore.hybrid.simulate.WalkStatus` order.
 STEPS_DONE, FELL, WALKED_BACKWARDS, TRIPPED, FORBIDDEN_FOOTHOLD, INVALID_IMPACT, \
     TIME_LIMIT, INTEGRATION_FAILED = range(8)
-#: ``tripped`` by the swing foot inside terrain before the strike (see ``scuff``).
-TRIPPED_INSIDE = 8
+#: ``tripped`` by the swing foot inside terrain before the strike (see ``scuff``); and
+#: ``fell`` because the stance foot lifted off (see ``lift``).
+TRIPPED_INSIDE, LIFTED_OFF = 8, 10
 #: How a swing ended besides its events.
 END_TIME, END_FAILED = -1, -2
 #: Length of one integration call [s] (as the interpreted path's).
@@ -66,33 +69,45 @@ CHUNK = 10.0
 #: Intervals of the part of a step ahead of the guard line searched for the clearance's
 #: minima.
 _PROBES = 32
-#: Columns of a step record: t_impact, stance foot (2), foothold (2), pre-impact x (4),
-#: post-impact x (4), impulse (2).
+#: Columns of a step record: t_impact, stance foot (2), foothold (2), pre-impact x (2n),
+#: post-impact x (2n), impulse (2); :data:`N_RECORD` for the compass gait (n = 2).
 N_RECORD = 15
-#: Columns of a sample: t, step, stance foot (2), torque, then x.
+#: Columns of a sample: t, step, stance foot (2), the m torques, then x;
+#: :data:`N_SAMPLE_HEAD` for one motor.
 N_SAMPLE_HEAD = 5
 
 
+def n_record(n: int) -> int:
+    """Columns of a step record of a walker with ``n`` coordinates."""
+    return 7 + 4 * n
+
+
 @njit(cache=True, error_model="numpy")
-def _add_sample(buf, ns: int, t: float, k: int, fx0: float, fy0: float, u: float, x):
+def _add_sample(buf, ns: int, t: float, k: int, fx0: float, fy0: float, P, row: int, x):
+    """Append a sample, the law's torques at ``x`` under constraint ``row`` included."""
     if ns == buf.shape[0]:
         bigger = np.empty((2 * buf.shape[0], buf.shape[1]))
         bigger[:ns] = buf[:ns]
         buf = bigger
-    buf[ns, 0], buf[ns, 1], buf[ns, 2], buf[ns, 3], buf[ns, 4] = t, k, fx0, fy0, u
-    buf[ns, N_SAMPLE_HEAD:] = x
+    mp, cf = P[0], P[1]
+    m = motors(mp)
+    buf[ns, 0], buf[ns, 1], buf[ns, 2], buf[ns, 3] = t, k, fx0, fy0
+    torques(mp, cf, row, x, buf[ns, 4:4 + m])
+    buf[ns, 4 + m:] = x
     return buf, ns + 1
 
 
 @njit(cache=True, error_model="numpy")
-def _event_at(mp, tr, rule, which: int, fx0: float, fy0: float, F, y_old, t_old: float,
+def _event_at(mp, cf, row: int, tr, rule, which: int, fx0: float, fy0: float, F, y_old,
+              t_old: float,
               h: float, t: float, buf) -> float:
     evaluate(F, y_old, t_old, h, t, buf)
-    return event(mp, tr, rule, which, fx0, fy0, buf)
+    return event(mp, cf, row, tr, rule, which, fx0, fy0, buf)
 
 
 @njit(cache=True, error_model="numpy")
-def _ahead_minimum(mp, tr, rule, fx0: float, fy0: float, F, y_old, t_old: float, h: float,
+def _ahead_minimum(mp, cf, row: int, tr, rule, fx0: float, fy0: float, F, y_old,
+                   t_old: float, h: float,
                    t_hi: float, buf) -> float:
     """A time in ``(t_old, t_hi)`` where the guard is negative, or inf; ``t_hi`` is the
     end of the step or an event found in it (a zero of the guard located by Brent's
@@ -106,36 +121,39 @@ def _ahead_minimum(mp, tr, rule, fx0: float, fy0: float, F, y_old, t_old: float,
     :data:`_PROBES` intervals of that part (a dip, then a rise, then the strike can
     share one integrator step).
     """
-    b_lo = _event_at(mp, tr, rule, BEHIND, fx0, fy0, F, y_old, t_old, h, t_old, buf)
-    b_hi = _event_at(mp, tr, rule, BEHIND, fx0, fy0, F, y_old, t_old, h, t_hi, buf)
+    b_lo = _event_at(mp, cf, row, tr, rule, BEHIND, fx0, fy0, F, y_old, t_old, h, t_old, buf)
+    b_hi = _event_at(mp, cf, row, tr, rule, BEHIND, fx0, fy0, F, y_old, t_old, h, t_hi, buf)
     lo, hi = t_old, t_hi
     if b_lo > 0.0 and b_hi > 0.0:
         return math.inf
     if b_lo > 0.0:
-        lo = brent(mp, tr, rule, BEHIND, fx0, fy0, F, y_old, t_old, h, t_old, t_hi)
+        lo = brent(mp, cf, row, tr, rule, BEHIND, fx0, fy0, F, y_old, t_old, h, t_old, t_hi)
     elif b_hi > 0.0:
-        hi = brent(mp, tr, rule, BEHIND, fx0, fy0, F, y_old, t_old, h, t_old, t_hi)
+        hi = brent(mp, cf, row, tr, rule, BEHIND, fx0, fy0, F, y_old, t_old, h, t_old, t_hi)
     if not lo <= hi:
         return math.inf
     for t_c in (lo, hi):
-        if _event_at(mp, tr, rule, GUARD, fx0, fy0, F, y_old, t_old, h, t_c, buf) < 0.0:
+        if _event_at(mp, cf, row, tr, rule, GUARD, fx0, fy0, F, y_old, t_old, h, t_c, buf) < 0.0:
             return t_c
-    if lo > t_old and _event_at(mp, tr, rule, CLEARANCE, fx0, fy0, F, y_old, t_old, h, lo,
+    if lo > t_old and _event_at(mp, cf, row, tr, rule, CLEARANCE, fx0, fy0, F, y_old, t_old, h, lo,
                                 buf) < 0.0:
         # The foot crosses the guard line below the surface: just past it the guard < 0.
         t_c = min(hi, lo + max(1e-12, 1e-9 * (hi - lo)))
-        if _event_at(mp, tr, rule, GUARD, fx0, fy0, F, y_old, t_old, h, t_c, buf) < 0.0:
+        if _event_at(mp, cf, row, tr, rule, GUARD, fx0, fy0, F, y_old, t_old, h, t_c, buf) < 0.0:
             return t_c
     t_a = lo
-    r_a = _event_at(mp, tr, rule, CLEARANCE_RATE, fx0, fy0, F, y_old, t_old, h, lo, buf)
+    r_a = _event_at(mp, cf, row, tr, rule, CLEARANCE_RATE, fx0, fy0, F, y_old, t_old, h, lo, buf)
     for i in range(1, _PROBES + 1):
         t_b = lo + (hi - lo) * i / _PROBES
-        if _event_at(mp, tr, rule, GUARD, fx0, fy0, F, y_old, t_old, h, t_b, buf) < 0.0:
+        if _event_at(mp, cf, row, tr, rule, GUARD, fx0, fy0, F, y_old, t_old, h, t_b, buf) < 0.0:
             return t_b  # e.g. the foot crossed the guard line below the surface
-        r_b = _event_at(mp, tr, rule, CLEARANCE_RATE, fx0, fy0, F, y_old, t_old, h, t_b, buf)
+        r_b = _event_at(mp, cf, row, tr, rule, CLEARANCE_RATE, fx0, fy0, F, y_old, t_old, h,
+                        t_b, buf)
         if r_a < 0.0 <= r_b:
-            t_min = brent(mp, tr, rule, CLEARANCE_RATE, fx0, fy0, F, y_old, t_old, h, t_a, t_b)
-            if _event_at(mp, tr, rule, GUARD, fx0, fy0, F, y_old, t_old, h, t_min, buf) < 0.0:
+            t_min = brent(mp, cf, row, tr, rule, CLEARANCE_RATE, fx0, fy0, F, y_old, t_old, h,
+                          t_a, t_b)
+            if _event_at(mp, cf, row, tr, rule, GUARD, fx0, fy0, F, y_old, t_old, h, t_min,
+                         buf) < 0.0:
                 return t_min
         t_a, r_a = t_b, r_b
     return math.inf
@@ -164,24 +182,24 @@ def swing(P, row: int, k: int, t: float, x, t_max: float, fx0: float, fy0: float
         ns_chunk, t_chunk, i_sample = ns, t, 0
         field(mp, cf, row, t, y, f)
         h_abs = initial_step(mp, cf, row, t, y, f, t_end, rtol, atol)
-        all_events(mp, tr, rule, fx0, fy0, y, g_old)
+        all_events(mp, cf, row, tr, rule, fx0, fy0, y, g_old)
         while True:
             ok, t_new, h_next = step(mp, cf, row, t, y, f, h_abs, t_end, rtol, atol, K, y_new)
             if not ok:
                 return END_FAILED, t, x, buf, ns_chunk
             h = t_new - t
-            all_events(mp, tr, rule, fx0, fy0, y_new, g_new)
+            all_events(mp, cf, row, tr, rule, fx0, fy0, y_new, g_new)
             t_hit, which, have_dense = math.inf, -1, False
             for e in range(N_EVENTS):
                 if g_old[e] >= 0.0 and g_new[e] <= 0.0:
                     if not have_dense:
                         dense(mp, cf, row, t, y, y_new, h, K, F)
                         have_dense = True
-                    root = brent(mp, tr, rule, e, fx0, fy0, F, y, t, h, t, t_new)
+                    root = brent(mp, cf, row, tr, rule, e, fx0, fy0, F, y, t, h, t, t_new)
                     if root < t_hit:
                         t_hit, which = root, e
-            b_old = event(mp, tr, rule, BEHIND, fx0, fy0, y)
-            b_new = event(mp, tr, rule, BEHIND, fx0, fy0, y_new)
+            b_old = event(mp, cf, row, tr, rule, BEHIND, fx0, fy0, y)
+            b_new = event(mp, cf, row, tr, rule, BEHIND, fx0, fy0, y_new)
             reach = min(g_old[GUARD], g_new[GUARD]) < 4.0 * h * max(abs(g_old[RATE]),
                                                                      abs(g_new[RATE]))
             turn = g_old[RATE] <= 0.0 <= g_new[RATE]
@@ -189,10 +207,10 @@ def swing(P, row: int, k: int, t: float, x, t_max: float, fx0: float, fy0: float
                 if not have_dense:
                     dense(mp, cf, row, t, y, y_new, h, K, F)
                     have_dense = True
-                t_neg = _ahead_minimum(mp, tr, rule, fx0, fy0, F, y, t, h, min(t_hit, t_new),
-                                       xs)
+                t_neg = _ahead_minimum(mp, cf, row, tr, rule, fx0, fy0, F, y, t, h,
+                                       min(t_hit, t_new), xs)
                 if t_neg < t_hit:
-                    t_hit = brent(mp, tr, rule, GUARD, fx0, fy0, F, y, t, h, t, t_neg)
+                    t_hit = brent(mp, cf, row, tr, rule, GUARD, fx0, fy0, F, y, t, h, t, t_neg)
                     which = GUARD
             if dt > 0.0:
                 t_last = min(t_hit, t_new)
@@ -211,8 +229,7 @@ def swing(P, row: int, k: int, t: float, x, t_max: float, fx0: float, fy0: float
                             dense(mp, cf, row, t, y, y_new, h, K, F)
                             have_dense = True
                         evaluate(F, y, t, h, t_s, xs)
-                    buf, ns = _add_sample(buf, ns, t_s, k, fx0, fy0, torque(mp, cf, row, xs),
-                                          xs)
+                    buf, ns = _add_sample(buf, ns, t_s, k, fx0, fy0, P, row, xs)
                     if t_s == t_end:
                         i_sample = 1 << 60
                         break
@@ -237,20 +254,19 @@ def walk(P, x0, fx0: float, fy0: float, steps: int, t_max: float, rtol: float,
     ``(fx0, fy0)``, numbering the steps from ``k0`` (a walk continued in pieces).
 
     Returns ``(status, t, x, foot, records, samples)``: the final time, state and stance
-    foot, one row of :data:`N_RECORD` numbers per foot strike (NaN rows after the last),
-    and the display samples (rows ``t, step, stance foot, torque, x``; with ``dt ≤ 0``
+    foot, one row of :func:`n_record` numbers per foot strike (NaN rows after the last),
+    and the display samples (rows ``t, step, stance foot, torques, x``; with ``dt ≤ 0``
     only the start (when ``k0 = 0``), the event states and the post-impact states).
     """
     n = x0.size
     mp, cf, tr = P[0], P[1], P[2]
-    rec = np.full((steps, N_RECORD), np.nan)
-    buf = np.empty((64, N_SAMPLE_HEAD + n))
+    rec = np.full((steps, 7 + 2 * n), np.nan)
+    buf = np.empty((64, 4 + motors(mp) + n))
     ns = 0
     t, x = t0, x0.copy()
     if dt <= 0.0 and k0 == 0:
-        buf, ns = _add_sample(buf, ns, t, 0, fx0, fy0,
-                              torque(mp, cf, constraint_index(cf, int(cf[3])), x), x)
-    post = np.empty(8)
+        buf, ns = _add_sample(buf, ns, t, 0, fx0, fy0, P, constraint_index(cf, int(cf[3])), x)
+    post = np.empty(n + 4)
     status = STEPS_DONE
     for j in range(steps):
         k = k0 + j
@@ -264,9 +280,12 @@ def walk(P, x0, fx0: float, fy0: float, steps: int, t_max: float, rtol: float,
         if which == END_TIME:
             status = TIME_LIMIT
             break
-        buf, ns = _add_sample(buf, ns, t, k, fx0, fy0, torque(mp, cf, row, x), x)
+        buf, ns = _add_sample(buf, ns, t, k, fx0, fy0, P, row, x)
         if which == FALL:
             status = FELL
+            break
+        if which == LIFT:
+            status = LIFTED_OFF
             break
         if which == BACKWARDS:
             status = WALKED_BACKWARDS
@@ -284,15 +303,15 @@ def walk(P, x0, fx0: float, fy0: float, steps: int, t_max: float, rtol: float,
             break
         nx, ny = normal(tr, fx)
         tx, ty = normal(tr, fx0)
-        valid = impact(mp, x[:2], x[2:], nx, ny, tx, ty, post)
+        valid = impact(mp, x, nx, ny, tx, ty, post)
         fy_new = contact_height(tr, fx)
         rec[j, 0], rec[j, 1], rec[j, 2], rec[j, 3], rec[j, 4] = t, fx0, fy0, fx, fy_new
-        rec[j, 5:9] = x
-        rec[j, 9:15] = post[:6]
+        rec[j, 5:5 + n] = x
+        rec[j, 5 + n:7 + 2 * n] = post[:n + 2]
         if not valid:
             status = INVALID_IMPACT
             break
-        x[:] = post[:4]
+        x[:] = post[:n]
         fx0, fy0 = fx, fy_new
-        buf, ns = _add_sample(buf, ns, t, k + 1, fx0, fy0, torque(mp, cf, row, x), x)
+        buf, ns = _add_sample(buf, ns, t, k + 1, fx0, fy0, P, row, x)
     return status, t, x, np.array([fx0, fy0]), rec, buf[:ns].copy()

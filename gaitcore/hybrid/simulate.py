@@ -31,22 +31,37 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from gaitcore.hybrid.controllers import JointPD
 from gaitcore.hybrid.impact import impact_map
 from gaitcore.hybrid.swing import (
     BACKWARDS,
     FAILED,
     FALL,
+    LIFT,
     SCUFF,
     TIME_LIMIT,
     GuardRule,
     SwingEvents,
     integrate_swing,
 )
+from gaitcore.hybrid.walk_data import (
+    check_state,
+    ground_reactions,
+    law,
+    n_motors,
+    outputs_of,
+    torques_at,
+)
 from gaitcore.model.compass import CompassGait
+from gaitcore.model.kernels import accelerations
+from gaitcore.model.walker import Walker
 from gaitcore.terrain.profiles import Flat, Terrain
 
-Controller = Callable[[float, np.ndarray, np.ndarray], float]
+#: ``u(t, q, dq)``: a number (one motor) or ``m`` numbers (one per motor) [N·m].
+Controller = Callable[[float, np.ndarray, np.ndarray], float | np.ndarray]
 
+#: A state or rate beyond this is no walker's: the scipy engine's integration fails there.
+_DIVERGED = 1e100
 #: Upper bounds that keep one call's work bounded.
 MAX_STEPS = 10_000
 MAX_TIME = 3_600.0
@@ -107,10 +122,19 @@ class StepRecord:
 class Simulation:
     """The result of :func:`simulate`.
 
-    ``t, q, dq, torque, energy, step`` and ``stance_foot`` are samples for display and
-    analysis (every ``sample_dt`` seconds, plus both sides of every impact).
+    ``t, q, dq, torque, torques, energy, step, stance_foot, ground_reaction`` and
+    ``outputs`` are samples for display and analysis (every ``sample_dt`` seconds, plus
+    both sides of every impact); ``q, dq`` are ``(N, n)``.
     ``q_final, dq_final`` is the state where the run stopped (post-impact after a
     completed step), ``stance_foot_final`` its stance foot.
+
+    ``torques`` is ``(N, m)``, one column per motor [N·m]; ``torque`` ``(N,)`` is its
+    first column: the hip torque of a single-motor walker (the compass gait), as it has
+    always been. ``ground_reaction`` ``(N, 2)`` is the force of the ground on the stance
+    foot [N], world frame (x forward, y up; ``F_y < 0`` would pull the foot down), from
+    the model's ``stance_force``. ``outputs`` ``(N, m)`` is the tracking error
+    ``y = H₀ q − h_d(θ)`` of a constraint controller (for the compass's
+    ``ConstraintController``, ``q2 − φ(q1)``), ``None`` for other controllers.
     """
 
     status: WalkStatus
@@ -127,6 +151,13 @@ class Simulation:
     dq_final: np.ndarray
     stance_foot_final: np.ndarray
     t_final: float
+    torques: np.ndarray | None = None
+    ground_reaction: np.ndarray | None = None
+    outputs: np.ndarray | None = None
+
+    def __post_init__(self) -> None:
+        if self.torques is None:  # built by a caller that knows only the hip torque
+            object.__setattr__(self, "torques", np.asarray(self.torque)[:, None])
 
     @property
     def ok(self) -> bool:
@@ -143,22 +174,7 @@ def _check_number(name: str, value: object, low: float, high: float,
         raise ValueError(f"{name} must be a number in {left}{low:g}, {high:g}], got {value!r}")
 
 
-def _check_state(model: CompassGait, q0: np.ndarray, dq0: np.ndarray
-                 ) -> tuple[np.ndarray, np.ndarray]:
-    q0, dq0 = np.asarray(q0, dtype=float), np.asarray(dq0, dtype=float)
-    if q0.shape != (2,) or dq0.shape != (2,):
-        raise ValueError(f"q0 and dq0 must have shape (2,), got {q0.shape} and {dq0.shape}")
-    if not (np.all(np.isfinite(q0)) and np.all(np.isfinite(dq0))):
-        raise ValueError("q0 and dq0 must be finite")
-    if not 0.0 < q0[0] < math.pi:
-        raise ValueError(f"q0[0] (stance-leg angle from the ground) must lie in (0, π) so the "
-                         f"hip is above the stance foot, got {q0[0]}")
-    if not -2.0 * math.pi < q0[1] < 0.0:
-        raise ValueError(f"q0[1] (swing leg relative to stance) must lie in (−2π, 0), got {q0[1]}")
-    return q0, dq0
-
-
-def simulate(model: CompassGait, q0: np.ndarray, dq0: np.ndarray, *,
+def simulate(model: CompassGait | Walker, q0: np.ndarray, dq0: np.ndarray, *,
              terrain: Terrain | None = None, controller: Controller | None = None,
              steps: int = 10, t_max: float | None = None, stance_foot_x: float = 0.0,
              rule: GuardRule = GuardRule(), rtol: float = 1e-10, atol: float = 1e-12,
@@ -166,13 +182,19 @@ def simulate(model: CompassGait, q0: np.ndarray, dq0: np.ndarray, *,
              engine: str = "auto",
              on_step: Callable[[int, float, np.ndarray, np.ndarray], bool | None] | None = None,
              ) -> Simulation:
-    """Walk from ``(q0, dq0)`` (seed coordinates) for up to ``steps`` foot strikes.
+    """Walk from ``(q0, dq0)`` for up to ``steps`` foot strikes.
 
     Args:
-        model: the walker.
-        q0, dq0: initial state, usually just after an impact.
+        model: the walker: a :class:`CompassGait` (seed coordinates, its closed forms) or
+            any :class:`Walker` with mirror data (``n`` coordinates, docs/theory.md §4.1;
+            the guard and fall thresholds of ``rule`` are read against its stretched leg,
+            :func:`~gaitcore.hybrid.swing.leg_length`).
+        q0, dq0: initial state, shape ``(n,)``, usually just after an impact.
         terrain: ground profile (default flat at height 0).
-        controller: hip torque ``u(t, q, dq)``; ``None`` is passive.
+        controller: motor torques ``u(t, q, dq)`` (a number for one motor, else ``m``);
+            ``None`` is passive. :class:`JointPD`, ``ConstraintController`` and
+            ``HZDController`` run compiled; any other callable runs on the scipy engine,
+            through the interpreter (a hundred times slower).
         steps: number of foot strikes to simulate, 1 … 10 000.
         t_max: simulated-time limit [s], (0, 3600]; default 10 s a step, at most 3600 s.
         stance_foot_x: world x of the initial stance foot; it stands on the terrain.
@@ -188,7 +210,9 @@ def simulate(model: CompassGait, q0: np.ndarray, dq0: np.ndarray, *,
             one step per kernel call, with the same results. Returning ``False`` ends
             the walk there with status ``stopped``, keeping everything walked so far.
     """
-    q0, dq0 = _check_state(model, q0, dq0)
+    q0, dq0 = check_state(model, q0, dq0)
+    if type(controller) is JointPD:
+        controller.check_size(n_motors(model))
     terrain = Flat() if terrain is None else terrain
     if not isinstance(terrain, Terrain):
         raise ValueError(f"terrain must be a gaitcore Terrain, got {type(terrain).__name__}")
@@ -206,12 +230,14 @@ def simulate(model: CompassGait, q0: np.ndarray, dq0: np.ndarray, *,
         raise ValueError(f"stance_foot_x = {stance_foot_x} is over a gap: the stance foot "
                          "must stand on landable ground")
     foot = np.array([stance_foot_x, float(terrain.height(stance_foot_x))])
-    if _use_compiled(engine, model, terrain, controller, method):
+    if _use_compiled(engine, model, terrain, controller, method, rule):
         from gaitcore.hybrid.compiled import simulate_compiled
         return simulate_compiled(model, q0, dq0, terrain, controller, steps, t_max, foot,
                                  rule, rtol, atol, sample_dt, on_step)
-    rhs = _right_hand_side(model, controller)
-    log = _Log(model, controller)
+    u_of = law(model, controller)
+    rhs = _right_hand_side(model, u_of)
+    log = _Log(model, controller, u_of)
+    n = q0.size
     records: list[StepRecord] = []
     t, q, dq = 0.0, q0, dq0
     if sample_dt is None:
@@ -223,7 +249,7 @@ def simulate(model: CompassGait, q0: np.ndarray, dq0: np.ndarray, *,
         if on_step is not None and on_step(k, t, q, dq) is False:
             status, message = WalkStatus.STOPPED, f"stopped at the start of step {k}"
             break
-        ends = SwingEvents(model, terrain, foot, rule)
+        ends = SwingEvents(model, terrain, foot, rule, u_of)
         end = integrate_swing(rhs, t, t_max, np.concatenate([q, dq]), ends,
                               dict(method=method, rtol=rtol, atol=atol), sample_dt,
                               lambda ts, ys, k=k, foot=foot: log.add(ts, ys, k, foot))
@@ -231,7 +257,7 @@ def simulate(model: CompassGait, q0: np.ndarray, dq0: np.ndarray, *,
             status, message = WalkStatus.INTEGRATION_FAILED, f"step {k}: {end.message}"
             break
         t, x = end.t, end.x
-        q, dq = x[:2], x[2:]
+        q, dq = x[:n], x[n:]
         if end.which == TIME_LIMIT:
             status, message = WalkStatus.TIME_LIMIT, f"reached t_max = {t_max} s during step {k}"
             break
@@ -239,6 +265,9 @@ def simulate(model: CompassGait, q0: np.ndarray, dq0: np.ndarray, *,
         log.add(np.array([t]), x[:, None], k, foot)
         if which == FALL:
             status, message = WalkStatus.FELL, _fall_message(model, ends, x, k, rule)
+            break
+        if which == LIFT:
+            status, message = WalkStatus.FELL, lift_message(k)
             break
         if which == SCUFF:
             status, message = WalkStatus.TRIPPED, _scuff_message(ends, x, k)
@@ -272,20 +301,26 @@ def simulate(model: CompassGait, q0: np.ndarray, dq0: np.ndarray, *,
     return log.result(status, message, tuple(records), q, dq, foot, t)
 
 
-def _use_compiled(engine: str, model: CompassGait, terrain: Terrain, controller: object,
-                  method: str) -> bool:
+def _use_compiled(engine: str, model: CompassGait | Walker, terrain: Terrain,
+                  controller: object, method: str, rule: GuardRule) -> bool:
     from gaitcore.hybrid.compiled import can_compile
 
     if engine not in ("auto", "compiled", "scipy"):
         raise ValueError(f"engine must be 'auto', 'compiled' or 'scipy', got {engine!r}")
     if engine == "scipy":
         return False
-    ok = method == "DOP853" and can_compile(model, terrain, controller)
+    ok = method == "DOP853" and can_compile(model, terrain, controller, rule)
     if engine == "compiled" and not ok:
         raise ValueError("engine='compiled' integrates with method='DOP853' the passive "
-                         "walker, ConstraintController or JointPD; got method="
+                         "walker, ConstraintController, HZDController or JointPD (on the "
+                         "walker they were built for); got method="
                          f"{method!r}, controller {type(controller).__name__}")
     return ok
+
+
+def lift_message(k: int) -> str:
+    return (f"step {k}: fell — the stance foot lifted off the ground (the ground's normal "
+            "force on it fell to zero)")
 
 
 def _scuff_message(ends: SwingEvents, x: np.ndarray, k: int) -> str:
@@ -301,15 +336,28 @@ def _scuff_message(ends: SwingEvents, x: np.ndarray, k: int) -> str:
             "stance foot, where the ground rises above the stance foot's")
 
 
-def _right_hand_side(model: CompassGait, controller: Controller | None):
+def _right_hand_side(model: CompassGait | Walker, u_of):
+    if isinstance(model, Walker):
+        d, n = model.kernel_data(), model.n
+
+        def rhs_n(t: float, x: np.ndarray) -> np.ndarray:
+            u = np.zeros(d.B.shape[1]) if u_of is None else u_of(t, x[:n], x[n:])
+            acc = accelerations(d.parent, d.geom, d.gravity, d.B, x[:n], x[n:], u)
+            out = np.concatenate([x[n:], acc])
+            if not np.all(np.abs(out) < _DIVERGED):
+                # A finite, huge rate: solve_ivp's step size goes to zero and it stops
+                # (a NaN would make its step size NaN, and it would never stop).
+                out[:] = 1e300
+            return out
+        return rhs_n
     f = model.vector_field()
-    if controller is None:
+    if u_of is None:
         def rhs(t: float, x: np.ndarray) -> list[float]:
             a1, a2 = f(x[0], x[1], x[2], x[3], 0.0)
             return [x[2], x[3], a1, a2]
     else:
         def rhs(t: float, x: np.ndarray) -> list[float]:
-            u = float(controller(t, x[:2], x[2:]))
+            u = float(u_of(t, x[:2], x[2:]))
             a1, a2 = f(x[0], x[1], x[2], x[3], u)
             return [x[2], x[3], a1, a2]
     return rhs
@@ -332,9 +380,13 @@ def _classify_landing(ends: SwingEvents, x: np.ndarray, k: int) -> tuple[WalkSta
     return None
 
 
-def _fall_message(model: CompassGait, ends: SwingEvents, x: np.ndarray, k: int,
+def _fall_message(model: CompassGait | Walker, ends: SwingEvents, x: np.ndarray, k: int,
                   rule: GuardRule) -> str:
-    if math.sin(x[0]) * model.leg_length <= rule.min_hip_height + 1e-9:
+    if isinstance(model, Walker):
+        if ends.hip(x)[1] - ends.foot[1] <= rule.min_hip_height + 1e-9:
+            return (f"step {k}: fell — the hip came within {rule.min_hip_height} m of the "
+                    "stance foot's height")
+    elif math.sin(x[0]) * model.leg_length <= rule.min_hip_height + 1e-9:
         return (f"step {k}: fell — the stance leg reached q1 = {x[0]:.4f} rad, within "
                 f"{rule.min_hip_height} m of lying flat")
     return f"step {k}: fell — the hip came within {rule.min_hip_height} m of the terrain"
@@ -343,8 +395,8 @@ def _fall_message(model: CompassGait, ends: SwingEvents, x: np.ndarray, k: int,
 class _Log:
     """Collects display samples across steps."""
 
-    def __init__(self, model: CompassGait, controller: Controller | None):
-        self.model, self.controller = model, controller
+    def __init__(self, model: CompassGait | Walker, controller: object, u_of):
+        self.model, self.controller, self.u_of = model, controller, u_of
         self.t: list[np.ndarray] = []
         self.x: list[np.ndarray] = []
         self.step: list[np.ndarray] = []
@@ -353,31 +405,29 @@ class _Log:
 
     def add(self, t: np.ndarray, x: np.ndarray, k: int, foot: np.ndarray) -> None:
         if t.size:
+            n = x.shape[0] // 2
             self.t.append(t)
             self.x.append(x.T)
-            if self.controller is None:
-                self.u.append(np.zeros(t.size))
-            else:
-                self.u.append(np.array([float(self.controller(ti, xi[:2], xi[2:]))
-                                        for ti, xi in zip(t, x.T, strict=True)]))
+            # Now, under the constraint the controller holds while this step is walked.
+            self.u.append(torques_at(self.model, self.u_of, t, x[:n].T, x[n:].T))
             self.step.append(np.full(t.size, k))
             self.foot.append(np.broadcast_to(foot, (t.size, 2)))
 
     def result(self, status: WalkStatus, message: str, records: tuple[StepRecord, ...],
                q: np.ndarray, dq: np.ndarray, foot: np.ndarray, t: float) -> Simulation:
-        if not self.t:  # stopped before the first sample
-            self.t, self.x, self.u = [np.zeros(0)], [np.zeros((0, 4))], [np.zeros(0)]
-            self.step, self.foot = [np.zeros(0, int)], [np.zeros((0, 2))]
-        ts = np.concatenate(self.t)
-        xs = np.concatenate(self.x)
-        feet = np.concatenate(self.foot)
-        qs, dqs = xs[:, :2], xs[:, 2:]
-        torque = np.concatenate(self.u)
-        energy = self.model.energy(qs, dqs, feet[:, 1])
+        n = q.size
+        ts = np.concatenate(self.t) if self.t else np.zeros(0)
+        xs = np.concatenate(self.x) if self.x else np.zeros((0, 2 * n))
+        feet = np.concatenate(self.foot) if self.foot else np.zeros((0, 2))
+        step = np.concatenate(self.step) if self.step else np.zeros(0, int)
+        qs, dqs = xs[:, :n], xs[:, n:]
+        u = np.concatenate(self.u) if self.u else np.zeros((0, n_motors(self.model)))
         return Simulation(status=status, message=message, steps=records, t=ts, q=qs, dq=dqs,
-                          torque=torque, energy=energy, step=np.concatenate(self.step),
-                          stance_foot=feet, q_final=np.asarray(q), dq_final=np.asarray(dq),
-                          stance_foot_final=foot, t_final=t)
+                          torque=u[:, 0].copy(), energy=self.model.energy(qs, dqs, feet[:, 1]),
+                          step=step, stance_foot=feet, q_final=np.asarray(q),
+                          dq_final=np.asarray(dq), stance_foot_final=foot, t_final=t,
+                          torques=u, ground_reaction=ground_reactions(self.model, qs, dqs, u),
+                          outputs=outputs_of(self.controller, qs, dqs, step))
 
 
 __all__ = ["Controller", "GuardRule", "Simulation", "StepRecord", "WalkStatus", "simulate"]

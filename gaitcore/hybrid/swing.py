@@ -16,6 +16,8 @@ from scipy.integrate import solve_ivp
 from scipy.optimize import brentq
 
 from gaitcore.model.compass import CompassGait
+from gaitcore.model.kernels import point_state, stance_force
+from gaitcore.model.walker import Walker, as_walker
 from gaitcore.terrain.profiles import Terrain
 
 
@@ -41,11 +43,18 @@ class GuardRule:
             the block behind the stance foot when descending stairs. Off by default:
             without it the foot is checked only where it strikes or crosses the guard
             line, as before.
+        check_lift_off: end the walk as ``fell`` where the ground's normal force on the
+            stance foot reaches zero (:meth:`SwingEvents.lift`): past it the foot would
+            have to be pulled down, and a point foot lifts off. ``None`` (the default):
+            on for a general :class:`~gaitcore.model.walker.Walker`, off for a
+            :class:`CompassGait`, whose published results were computed without it
+            (turned on, a compass gait is integrated as a general walker).
     """
 
     min_step_length: float = 0.05
     min_hip_height: float = 0.3
     check_swing_path: bool = False
+    check_lift_off: bool | None = None
 
     def __post_init__(self) -> None:
         for name in ("min_step_length", "min_hip_height"):
@@ -55,22 +64,61 @@ class GuardRule:
         if not isinstance(self.check_swing_path, bool):
             raise ValueError(f"check_swing_path must be True or False, got "
                              f"{self.check_swing_path!r}")
+        if self.check_lift_off is not None and not isinstance(self.check_lift_off, bool):
+            raise ValueError(f"check_lift_off must be True, False or None, got "
+                             f"{self.check_lift_off!r}")
+
+    def lift_off(self, model: object) -> bool:
+        """Whether the lift-off check is on for ``model``."""
+        if self.check_lift_off is None:
+            return isinstance(model, Walker)
+        return self.check_lift_off
 
 
 class SwingEvents:
     """The events of one swing phase, bound to its stance foot (world): the guard, a
-    fall, walking backwards, the swing foot inside rising terrain (:meth:`scuff`)."""
+    fall, walking backwards, the swing foot inside rising terrain (:meth:`scuff`).
 
-    def __init__(self, model: CompassGait, terrain: Terrain, foot: np.ndarray, rule: GuardRule):
-        self.l, self.foot, self.terrain, self.rule = model.leg_length, foot, terrain, rule
+    ``model`` is a :class:`CompassGait` (its closed forms) or any
+    :class:`~gaitcore.model.walker.Walker` (its swing foot and hip from the model
+    kernel's ``point_state``; ``l`` is then the walker's stretched leg,
+    :func:`leg_length`, which scales the same thresholds)."""
+
+    def __init__(self, model: CompassGait | Walker, terrain: Terrain, foot: np.ndarray,
+                 rule: GuardRule, u_of: Callable | None = None):
+        self.foot, self.terrain, self.rule, self.u_of = foot, terrain, rule, u_of
+        self.walker = model if isinstance(model, Walker) else None
+        self.l = model.leg_length if self.walker is None else leg_length(model)
+        if self.walker is not None:
+            self._data = model.kernel_data()
+        self._lifting = as_walker(model) if rule.lift_off(model) else None
+        if self._lifting is not None:
+            self._lift_data = self._lifting.kernel_data()
+            self._lift_normal = np.asarray(terrain.normal(foot[0]), dtype=float)
         self.events = [_terminal(self.guard), _terminal(self.fall), _terminal(self.backwards),
-                       _terminal(self.scuff if rule.check_swing_path else _never)]
+                       _terminal(self.scuff if rule.check_swing_path else _never),
+                       _terminal(self.lift if self._lifting is not None else _never)]
+
+    def _point(self, x: np.ndarray, which: str) -> tuple[float, float, float, float]:
+        """World position and velocity of the swing foot or the hip (a general walker)."""
+        d, n = self._data, self.walker.n
+        link, px, py = ((d.swing_link, d.swing_px, d.swing_py) if which == "swing"
+                        else (d.hip_link, d.hip_px, d.hip_py))
+        mx, my, vx, vy = point_state(d.parent, d.geom, x[:n], x[n:], link, px, py)
+        return self.foot[0] - mx, self.foot[1] + my, -vx, vy
 
     def swing_foot(self, x: np.ndarray) -> tuple[float, float]:
+        if self.walker is not None:
+            return self._point(x, "swing")[:2]
         # World frame: the seed frame mirrored (see model.seed_to_world).
         q1, q12 = x[0], x[0] + x[1]
         return (self.foot[0] - self.l * (math.cos(q1) + math.cos(q12)),
                 self.foot[1] + self.l * (math.sin(q1) + math.sin(q12)))
+
+    def hip(self, x: np.ndarray) -> tuple[float, float]:
+        if self.walker is not None:
+            return self._point(x, "hip")[:2]
+        return self.foot[0] - self.l * math.cos(x[0]), self.foot[1] + self.l * math.sin(x[0])
 
     def clearance(self, x: np.ndarray) -> float:
         fx, fy = self.swing_foot(x)
@@ -79,10 +127,13 @@ class SwingEvents:
     def guard_rate(self, x: np.ndarray) -> float:
         """``d(guard)/dt``: of the clearance, or of the distance behind the guard line,
         whichever :meth:`guard` takes."""
-        q1, q12 = x[0], x[0] + x[1]
-        w1, w12 = x[2], x[2] + x[3]
-        vx = self.l * (math.sin(q1) * w1 + math.sin(q12) * w12)
-        vy = self.l * (math.cos(q1) * w1 + math.cos(q12) * w12)
+        if self.walker is not None:
+            _, _, vx, vy = self._point(x, "swing")
+        else:
+            q1, q12 = x[0], x[0] + x[1]
+            w1, w12 = x[2], x[2] + x[3]
+            vx = self.l * (math.sin(q1) * w1 + math.sin(q12) * w12)
+            vy = self.l * (math.cos(q1) * w1 + math.cos(q12) * w12)
         fx, _ = self.swing_foot(x)
         if self.clearance(x) >= self.foot[0] + self.rule.min_step_length - fx:
             return vy - float(self.terrain.slope(fx)) * vx
@@ -94,13 +145,12 @@ class SwingEvents:
         return max(self.clearance(x), behind)
 
     def fall(self, t: float, x: np.ndarray) -> float:
-        hx = self.foot[0] - self.l * math.cos(x[0])
-        hy = self.foot[1] + self.l * math.sin(x[0])
+        hx, hy = self.hip(x)
         above = min(hy - float(self.terrain.height(hx)), hy - self.foot[1])
         return above - self.rule.min_hip_height
 
     def backwards(self, t: float, x: np.ndarray) -> float:
-        return x[2]
+        return x[x.size // 2]  # the stance link's rate, q̇[0]
 
     def scuff(self, t: float, x: np.ndarray) -> float:
         """Negative when the swing foot is inside terrain that rises above the stance
@@ -116,6 +166,30 @@ class SwingEvents:
         ground = float(self.terrain.height(fx))
         ref = self.foot[1] + float(self.terrain.slope(self.foot[0])) * (fx - self.foot[0])
         return max(fy - ground, ref - ground) + SCUFF_TOL * self.l
+
+    def lift(self, t: float, x: np.ndarray) -> float:
+        """The ground's normal force on the stance foot over the walker's weight (negative:
+        the foot lifts off), from the model kernel's ``stance_force`` under the law's torques."""
+        w, d = self._lifting, self._lift_data
+        n, m = w.n, len(w.actuated)
+        u = np.zeros(m) if self.u_of is None else np.broadcast_to(
+            np.asarray(self.u_of(t, x[:n], x[n:]), dtype=float).reshape(-1), (m,))
+        fx, fy = stance_force(d.parent, d.geom, d.gravity, d.B, x[:n], x[n:],
+                              np.ascontiguousarray(u))
+        nx, ny = self._lift_normal
+        return float(-fx * nx + fy * ny) / (w.total_mass * w.gravity)
+
+
+def leg_length(walker: Walker) -> float:
+    """The walker's stretched leg [m]: the joint-to-joint lengths from the stance foot up
+    the chain to the hip point (the compass gait's ``l``). The guard and fall thresholds
+    scale with it."""
+    link, px, py = walker.points["hip"]
+    total = math.hypot(px, py)
+    while walker.links[link].parent >= 0:
+        total += math.hypot(*walker.links[link].joint)
+        link = walker.links[link].parent
+    return total
 
 
 def _never(t: float, x: np.ndarray) -> float:
@@ -143,7 +217,7 @@ def _grid(t0: float, t1: float, dt: float) -> np.ndarray:
     return np.append(ts[ts < t1], t1)
 
 
-GUARD, FALL, BACKWARDS, SCUFF, _DIP = range(5)
+GUARD, FALL, BACKWARDS, SCUFF, LIFT, _DIP = range(6)
 TIME_LIMIT, FAILED = -1, -2
 
 
@@ -246,5 +320,5 @@ def _guard_crossing(rhs, t0: float, x0: np.ndarray, t1: float, ends: SwingEvents
     return t_cross, state(t_cross)
 
 
-__all__ = ["BACKWARDS", "FAILED", "FALL", "GUARD", "SCUFF", "TIME_LIMIT", "GuardRule", "SwingEnd",
-           "SwingEvents", "integrate_swing"]
+__all__ = ["BACKWARDS", "FAILED", "FALL", "GUARD", "LIFT", "SCUFF", "TIME_LIMIT", "GuardRule",
+           "SwingEnd", "SwingEvents", "integrate_swing", "leg_length"]

@@ -421,3 +421,13 @@ def impact(parent, geom, swing_link, swing_px, swing_py, mirror, mirror_offset, 
     impulse = sol[n + 2:].copy()
     trailing = sol[n: n + 2].copy()
     return q_new, dq_new, impulse, trailing
+
+
+@njit(cache=True, error_model="numpy")
+def stance_forces(parent, geom, gravity, B, q, dq, u):
+    """:func:`stance_force` at each of ``N`` states: ``q, dq`` ``(N, n)``, ``u`` ``(N, m)``;
+    returns ``float64[N, 2]`` (model frame)."""
+    out = np.empty((q.shape[0], 2))
+    for k in range(q.shape[0]):
+        out[k, 0], out[k, 1] = stance_force(parent, geom, gravity, B, q[k], dq[k], u[k])
+    return out
