@@ -8,6 +8,7 @@ simulation (:mod:`tests.core.vhc.hzd_walk`), not with the optimiser's own number
 import numpy as np
 import pytest
 
+from gaitcore import simulate
 from gaitcore.model.presets import walker_preset
 from gaitcore.vhc.hzd import hybrid_zero_dynamics, step_length
 from gaitcore.vhc.hzd_controller import HZDController
@@ -142,3 +143,84 @@ def test_bad_requests_raise_value_errors():
                       (dict(max_multiplier=1.0), "max_multiplier")):
         with pytest.raises(ValueError, match=field):
             GaitLimits(**kw)
+
+
+# -- the same checks through gaitcore.simulate, both engines ------------------------------
+def simulate_gait(walker, vc, z0, steps, engine, u_max=None, **kw):
+    ctrl = HZDController(walker, vc, kp=2500.0, kd=100.0, u_max=u_max)
+    q0, dq0 = vc.state(vc.theta_plus, np.sqrt(z0))
+    return simulate(walker, q0, dq0, controller=ctrl, steps=steps, engine=engine, **kw)
+
+
+def simulated_worst(sim, vc, limits):
+    """Largest sampled violation of each limit (the interval's rows) in a walk, over the
+    samples inside a step (at the strike instant, past θ⁻, the outputs are held flat)."""
+    inside = sim.q @ vc.c < vc.theta_minus - 1e-9
+    u, f = sim.torques[inside], sim.ground_reaction[inside]
+    return {"torque": float(np.max(np.abs(u)) - limits.torque_limits),
+            "normal_force": float(np.max(-f[:, 1])),
+            "friction": float(np.max(np.abs(f[:, 0]) - limits.mu * f[:, 1]))}
+
+
+@pytest.mark.parametrize("engine", ["compiled", "scipy"])
+def test_simulate_walks_the_optimal_gait_fifty_steps_to_its_fixed_point(rabbit_gait, engine):
+    # simulate with the saturated controller from Z*: every pre-impact speed at the
+    # predicted Z*⁻ = Z*/δ² within 1e-6 (the issue's target), no limit broken.
+    walker, gait = rabbit_gait
+    vc = gait.constraint
+    f = hzd_impact_factor(walker, vc)
+    sim = simulate_gait(walker, vc, gait.z_star, 50, engine, u_max=150.0, sample_dt=0.02,
+                        rtol=1e-12, atol=1e-12)
+    assert sim.ok and len(sim.steps) == 50, sim.message
+    z_minus = np.array([float(vc.c @ s.dq_pre) ** 2 for s in sim.steps])
+    assert np.max(np.abs(z_minus - gait.z_star / f.delta**2)) <= 1e-6 * gait.z_star
+    z_plus = float(vc.c @ sim.dq_final) ** 2
+    assert abs(z_plus - gait.z_star) <= 1e-6 * gait.z_star
+    assert max(simulated_worst(sim, vc, LIMITS).values()) < 0.0
+
+
+@pytest.mark.parametrize("engine", ["compiled", "scipy"])
+def test_simulate_interval_edges_inside_walk_outside_break_the_named_limit(rabbit_gait,
+                                                                           engine):
+    # Unsaturated controller, one step sampled every 0.5 ms. 1 % outside the upper edge
+    # the named limit breaks; a normal force that would turn negative ends the walk as a
+    # lift-off fall, the simulator's own check of that limit.
+    walker, gait = rabbit_gait
+    vc = gait.constraint
+    interval = hzd_admissible_interval(hybrid_zero_dynamics(walker, vc),
+                                       torque_limits=np.full(4, 150.0), mu=0.6)
+    name = interval.upper_limit.split(":")[0]
+    kw = dict(u_max=np.inf, sample_dt=5e-4, rtol=1e-12, atol=1e-12)
+    for z0 in (0.99 * interval.z_hi, 1.01 * interval.z_lo):
+        sim = simulate_gait(walker, vc, z0, 1, engine, **kw)
+        assert sim.ok, sim.message
+        assert max(simulated_worst(sim, vc, LIMITS).values()) < 0.0
+    sim = simulate_gait(walker, vc, 1.01 * interval.z_hi, 1, engine, **kw)
+    if name == "normal_force":
+        assert sim.status.value == "fell" and "lifted off" in sim.message
+    else:
+        assert simulated_worst(sim, vc, LIMITS)[name] > 0.0
+
+
+@pytest.mark.parametrize("engine", ["compiled", "scipy"])
+def test_simulate_perturbed_coefficient_leaves_the_manifold_as_predicted(rabbit_gait,
+                                                                         engine):
+    walker, gait = rabbit_gait
+    a = np.array(gait.constraint.coefficients)
+    a[2, 1] += 0.05
+    spoiled = gait.constraint.with_coefficients(a)
+    f = hzd_impact_factor(walker, spoiled)
+    sim = simulate_gait(walker, spoiled, gait.z_star, 1, engine, sample_dt=None,
+                        rtol=1e-12, atol=1e-12)
+    assert sim.ok, sim.message
+    step = sim.steps[0]
+    theta_dot = float(spoiled.c @ step.dq_pre)
+    assert np.allclose(step.dq_post, f.post_velocity * theta_dot,
+                       atol=1e-8 * np.abs(step.dq_post).max())
+    _, dy = spoiled.output(step.q_post, step.dq_post)
+    expected = (spoiled.H0 - np.outer(spoiled.desired(spoiled.theta_plus)[1], spoiled.c)
+                ) @ f.defect * theta_dot
+    assert np.allclose(dy, expected, atol=1e-8) and np.abs(dy).max() > 1e-2
+    # The sampled outputs: zero through the swing, then y⁺ of the next step's constraint
+    # (the position part of the defect is zero: only the velocity leaves the manifold).
+    assert np.max(np.abs(sim.outputs)) <= 1e-8

@@ -15,6 +15,7 @@ strike where the swing foot comes down ahead of the stance foot.
 import numpy as np
 import pytest
 
+from gaitcore import GuardRule, simulate
 from gaitcore.model.presets import walker_preset
 from gaitcore.vhc.hzd import hybrid_zero_dynamics
 from gaitcore.vhc.hzd_controller import HZDController
@@ -113,3 +114,85 @@ def test_torques_and_ground_reaction_match_the_closed_form(gaits, name):
             weight = walker.total_mass * walker.gravity
             assert abs(f_sim[1] - fn) <= 1e-5 * weight
             assert abs(f_sim[0] - ft) <= 1e-5 * weight
+
+
+# -- the same checks through gaitcore.simulate, both engines ------------------------------
+#: The torso walker's straight legs dip ≤ 0.4 mm below the ground just past the stance
+#: foot (its gait has no clearance constraint), so its guard line sits 0.15 m ahead.
+RULES = {"three_link": GuardRule(min_step_length=0.15), "rabbit": GuardRule()}
+
+
+def run_simulate(walker, vc, z0, steps, engine, **kw):
+    ctrl = HZDController(walker, vc, kp=2500.0, kd=100.0)
+    q0, dq0 = vc.state(vc.theta_plus, np.sqrt(z0))
+    sim = simulate(walker, q0, dq0, controller=ctrl, steps=steps, rule=RULES[walker.name],
+                   engine=engine, rtol=1e-12, atol=1e-12, **kw)
+    return sim, ctrl
+
+
+@pytest.mark.parametrize("engine", ["compiled", "scipy"])
+@pytest.mark.parametrize("name", ["three_link", "rabbit"])
+@pytest.mark.parametrize("which", [0, 1, 2])
+def test_simulate_one_step_matches_the_closed_form(gaits, name, which, engine):
+    walker, base = gaits[name]
+    vc = variants(walker, base)[which]
+    zd = hybrid_zero_dynamics(walker, vc)
+    z0 = 1.3 * hzd_fixed_point(hybrid_zero_dynamics(walker, base),
+                               hzd_impact_factor(walker, base)).z_star
+    sim, _ = run_simulate(walker, vc, z0, 1, engine, sample_dt=None)
+    assert sim.ok, sim.message
+    z_minus = float(vc.c @ sim.steps[0].dq_pre) ** 2
+    assert abs(z_minus - zd.end_speed_squared(z0)) <= 1e-8 * z_minus
+    assert abs(sim.steps[0].duration - zd.step_time(z0)) <= 1e-8
+    assert abs(vc.c @ sim.steps[0].q_pre - vc.theta_minus) <= 1e-8
+
+
+@pytest.mark.parametrize("engine", ["compiled", "scipy"])
+@pytest.mark.parametrize("name", ["three_link", "rabbit"])
+def test_simulate_ten_steps_follow_the_restricted_map_and_the_reference(gaits, name, engine):
+    walker, vc = gaits[name]
+    zd, f = hybrid_zero_dynamics(walker, vc), hzd_impact_factor(walker, vc)
+    z0 = 1.3 * hzd_fixed_point(zd, f).z_star
+    sim, _ = run_simulate(walker, vc, z0, 10, engine, sample_dt=0.01)
+    assert sim.ok and len(sim.steps) == 10, sim.message
+    pred = predict_steps([(zd, f.delta)] * 10, z0)
+    z_sim = np.array([float(vc.c @ s.dq_pre) ** 2 for s in sim.steps])
+    assert np.max(np.abs(z_sim - pred.z_minus) / pred.z_minus) <= 1e-8
+    assert np.max(np.abs([s.duration for s in sim.steps] - zd.step_time(pred.z_plus[:10]))
+                  ) <= 1e-8
+    # The independent reference walk (its own events and loop) gives the same strikes.
+    (ref, status), _ = run(walker, vc, z0, 10)
+    assert status == "ok"
+    for a, b in zip(sim.steps, ref, strict=True):
+        np.testing.assert_allclose(a.q_pre, b.q_pre, rtol=0, atol=1e-8)
+        np.testing.assert_allclose(a.dq_pre, b.dq_pre, rtol=0, atol=1e-8)
+        np.testing.assert_allclose(a.dq_post, b.dq_post, rtol=0, atol=1e-8)
+    # On an impact-invariant gait started on the manifold the outputs stay at zero
+    # (the controller's PD gains hold the integration error: 1e-8).
+    assert sim.outputs.shape == (sim.t.size, len(walker.actuated))
+    assert np.max(np.abs(sim.outputs)) <= 1e-8
+
+
+@pytest.mark.parametrize("engine", ["compiled", "scipy"])
+@pytest.mark.parametrize("name", ["three_link", "rabbit"])
+def test_simulated_torques_and_ground_reaction_match_the_closed_form(gaits, name, engine):
+    # As test_torques_and_ground_reaction_match_the_closed_form, on simulate's samples:
+    # linear interpolation of a 20001-point closed form, 1e-5 of each quantity's scale.
+    walker, vc = gaits[name]
+    zd = hybrid_zero_dynamics(walker, vc, num=20001)
+    z0 = hzd_fixed_point(zd, hzd_impact_factor(walker, vc)).z_star
+    sim, _ = run_simulate(walker, vc, z0, 1, engine, sample_dt=0.005)
+    assert sim.ok, sim.message
+    theta = sim.q @ vc.c
+    z = (sim.dq @ vc.c) ** 2
+    keep = (sim.step == 0) & (theta < vc.theta_minus - 1e-9)
+    assert keep.sum() > 50
+    scale = np.abs(zd.torque(zd.speed_squared(z0))).max()
+    for j in range(len(walker.actuated)):
+        u_cf = (np.interp(theta, zd.theta, zd.torque_z[:, j]) * z
+                + np.interp(theta, zd.theta, zd.torque_0[:, j]))
+        assert np.max(np.abs(sim.torques[keep, j] - u_cf[keep])) <= 1e-5 * scale
+    fn, ft = (np.interp(theta, zd.theta, v) for v in zd.reaction(zd.speed_squared(z0)))
+    weight = walker.total_mass * walker.gravity
+    assert np.max(np.abs(sim.ground_reaction[keep, 1] - fn[keep])) <= 1e-5 * weight
+    assert np.max(np.abs(sim.ground_reaction[keep, 0] - ft[keep])) <= 1e-5 * weight
