@@ -21,11 +21,14 @@ import numpy as np
 
 from gaitcore.hybrid.impact import relabel
 from gaitcore.hybrid.simulate import Simulation, WalkStatus, simulate
+from gaitcore.model.compass import CompassGait
+from gaitcore.model.walker import Walker
 from gaitcore.planning.library import PrimitiveLibrary
 from gaitcore.planning.search import FootholdRules, Goal, Plan, PlanStart, plan
 from gaitcore.terrain.profiles import Blocks, SteppingStones, Terrain
 from gaitcore.vhc.constraints import feet_configuration
 from gaitcore.vhc.controller import ConstraintController
+from gaitcore.vhc.hzd_controller import HZDController
 
 MAX_EXECUTED_STEPS = 2_000
 
@@ -85,11 +88,18 @@ def start_state(library: PrimitiveLibrary, configuration: int, z: float
                 ) -> tuple[np.ndarray, np.ndarray]:
     """The post-impact state of a walker that landed in ``configuration`` with
     ``θ̇⁺² = z``: on every successor's constraint, since they share start and slope."""
-    q_before = feet_configuration(library.model, *library.configurations[configuration])
-    q, _ = relabel(q_before, np.zeros(2))
     k = int(library.successors(configuration)[0])
     c = library.constraint(k)
+    if library.outputs is not None:  # a general walker: the successors' common start
+        return c.state(c.theta_plus, math.sqrt(z))
+    q_before = feet_configuration(library.model, *library.configurations[configuration])
+    q, _ = relabel(q_before, np.zeros(2))
     return q, c.tangent(c.theta0) * math.sqrt(z)
+
+
+def _phase_rate(library: PrimitiveLibrary, dq: np.ndarray) -> float:
+    """``θ̇``: ``q̇1`` of the compass gait, ``c q̇`` of a general walker's constraints."""
+    return float(dq[0]) if library.phase is None else float(library.phase @ dq)
 
 
 def perturbed(terrain: Terrain, sigma: float, rng: np.random.Generator) -> Terrain:
@@ -111,7 +121,8 @@ def execute(library: PrimitiveLibrary, terrain: Terrain, start: PlanStart, goal:
             kp: float = 2500.0, kd: float = 100.0, rtol: float = 1e-10, atol: float = 1e-12,
             terrain_noise: float = 0.0, velocity_noise: float = 0.0, seed: int = 0,
             max_steps: int = 500, sample_dt: float | None = 0.01,
-            progress: Callable[[int, float], None] | None = None) -> Execution:
+            progress: Callable[[int, float], None] | None = None,
+            walker: CompassGait | Walker | None = None) -> Execution:
     """Walk from ``start`` to ``goal``, replanning after every step.
 
     Args:
@@ -126,7 +137,11 @@ def execute(library: PrimitiveLibrary, terrain: Terrain, start: PlanStart, goal:
         max_steps: cycles at most, 1 … 2000.
         sample_dt: display sampling of the joined trajectory [s] (None: impacts only).
         progress: called as ``progress(steps_done, x)`` after every step.
+        walker: the walker meant to walk (a CompassGait or Walker): a library made for
+            another walker raises ValueError naming both.
     """
+    if walker is not None:
+        library.check_walker(walker)
     if not (isinstance(max_steps, int) and 1 <= max_steps <= MAX_EXECUTED_STEPS):
         raise ValueError(f"max_steps must be an integer in [1, {MAX_EXECUTED_STEPS}], "
                          f"got {max_steps!r}")
@@ -164,16 +179,18 @@ def execute(library: PrimitiveLibrary, terrain: Terrain, start: PlanStart, goal:
         rec = sim.steps[0]
         walked.append(ExecutedStep(
             index=k, primitive=int(p.primitives[0]),
-            predicted_theta_dot=math.sqrt(p.z_minus[0]), simulated_theta_dot=float(rec.dq_pre[0]),
+            predicted_theta_dot=math.sqrt(p.z_minus[0]),
+            simulated_theta_dot=_phase_rate(library, rec.dq_pre),
             planned_foothold=p.footholds[1], foothold=rec.foothold, plan_steps=p.steps,
             plan_nodes=p.nodes_expanded, plan_wall_time=p.wall_time))
         q, dq = rec.q_post, rec.dq_post * (1.0 + rng.normal(0.0, velocity_noise))
         x = float(rec.foothold[0])
         config = _nearest(library, rec.step_dx, rec.step_dy)
-        z = float(dq[0]) ** 2
+        z = _phase_rate(library, dq) ** 2
         if progress is not None:
             progress(k + 1, x)
-    feet = np.array([[start.x, float(world.height(start.x))]] + [s.foothold for s in walked])
+    first = [start.x, float(world.height(np.asarray(start.x)))]
+    feet = np.array([first] + [list(s.foothold) for s in walked], dtype=float)
     return Execution(status=status, message=message, steps=tuple(walked),
                      simulation=_join(sims, status, message, q, dq), footholds=feet,
                      terrain=world)
@@ -187,8 +204,12 @@ def _reached(goal: Goal, x: float, k: int) -> bool:
 def _walk(library: PrimitiveLibrary, world: Terrain, p: Plan, q: np.ndarray, dq: np.ndarray,
           x: float, kp: float, kd: float, rtol: float, atol: float,
           sample_dt: float | None) -> Simulation:
-    controller = ConstraintController(library.model, library.constraint(int(p.primitives[0])),
-                                      kp=kp, kd=kd)
+    constraint = library.constraint(int(p.primitives[0]))
+    controller: ConstraintController | HZDController
+    if library.outputs is None:
+        controller = ConstraintController(library.model, constraint, kp=kp, kd=kd)
+    else:
+        controller = HZDController(library.model, constraint, kp=kp, kd=kd)
     return simulate(library.model, q, dq, terrain=world, controller=controller, steps=1,
                     stance_foot_x=x, rtol=rtol, atol=atol, sample_dt=sample_dt)
 

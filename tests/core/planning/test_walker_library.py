@@ -11,6 +11,7 @@ import pytest
 
 from gaitcore import CompassGait, Flat
 from gaitcore.model.presets import walker_preset
+from gaitcore.planning.execute import execute
 from gaitcore.planning.library import PrimitiveLibrary
 from gaitcore.planning.search import PLANNERS, Goal, PlanStart, plan
 from gaitcore.planning.walker_library import (
@@ -147,3 +148,20 @@ def test_bad_walker_library_input_raises():
         build_walker_library(CompassGait.heavy_hip(), SPEC)
     with pytest.raises(ValueError, match="one per step length"):
         build_walker_library(WALKER, SPEC, gaits=[])
+
+
+def test_plans_are_walked_by_the_five_link_walker_in_the_full_simulation(library, tmp_path):
+    """Receding-horizon execution with the HZD controller: every step lands on its
+    planned foothold and the closed form predicts θ̇⁻ = c q̇⁻ at every impact to 1e-6 (in
+    fact ~1e-10: the controller starts on the manifold and every pair is
+    impact-invariant, so the state stays on it to the integrator's accuracy)."""
+    c, z = flat_start(library, 0.3)
+    run = execute(library, Flat(), PlanStart(0.0, c, z), Goal(steps=5),
+                  planner="best_first_viability", sample_dt=None, walker=WALKER)
+    assert run.ok, run.message
+    assert len(run.steps) == 5 and run.max_speed_error < 1e-6
+    np.testing.assert_allclose([s.foothold for s in run.steps],
+                               [s.planned_foothold for s in run.steps], atol=1e-6)
+    with pytest.raises(ValueError, match="made for walker 'rabbit'"):
+        execute(library, Flat(), PlanStart(0.0, c, z), Goal(steps=1),
+                walker=walker_preset("three_link"))
