@@ -7,9 +7,11 @@ cores in the same run), the library's size in primitives and on disk; then, on t
 seeded courses as ``bench_planner.py`` (``--courses`` of them, x = 10 m), how many are
 viable (a plan exists: the terrain-aware recursion is exact) and how many the
 ``best_first_viability`` planner plans, with the compass gait's default library on the
-same courses for comparison.
+same courses for comparison; then receding-horizon execution in the full simulation on
+``--execute`` of the ±5 cm courses, each walker against the compass gait in the same run.
 
-Run: ``python benchmarks/bench_walker_library.py [--courses N] [--walkers rabbit,three_link]``.
+Run: ``python benchmarks/bench_walker_library.py [--courses N] [--execute N]
+[--walkers rabbit,three_link]``.
 """
 
 from __future__ import annotations
@@ -26,6 +28,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 from bench_planner import MODEL, _target, course, start_for
 
 from gaitcore.model.presets import walker_preset
+from gaitcore.planning.execute import execute
 from gaitcore.planning.library import LibrarySpec, build_library
 from gaitcore.planning.search import Goal, PlanStart, plan
 from gaitcore.planning.viability import viability_map
@@ -84,10 +87,34 @@ def courses_table(libs: dict, n: int) -> None:
                   f"map p50 {np.median(maps) * 1e3:.1f} ms", flush=True)
 
 
+def execution_table(libs: dict, n: int) -> None:
+    """Receding horizon in the full simulation (the compass gait's constraint controller,
+    a general walker's HZD controller), replanning to the goal after every step."""
+    if n <= 0:
+        return
+    print(f"\nReceding horizon in the full simulation, {n} seeded ±5 cm courses, x = 10 m, "
+          "best_first_viability")
+    for name, (lib, start) in libs.items():
+        t0, ok, outcomes, errs = time.perf_counter(), 0, {}, []
+        for seed in range(n):
+            run = execute(lib, course(seed, 0.05, 0.05), start, Goal(x=10.0),
+                          planner="best_first_viability", sample_dt=None,
+                          plan_options={"time_limit": 5.0})
+            ok += run.ok
+            outcomes[run.status.value] = outcomes.get(run.status.value, 0) + 1
+            if run.steps:
+                errs.append(run.max_speed_error)
+        print(f"  {name:38s} walked to the goal {ok}/{n} ({100 * ok / n:.0f} %); outcomes "
+              f"{outcomes}; max |θ̇ predicted − simulated| / θ̇ = "
+              f"{max(errs, default=float('nan')):.1e}; {time.perf_counter() - t0:.0f} s",
+              flush=True)
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--courses", type=int, default=20)
     parser.add_argument("--walkers", default="rabbit")
+    parser.add_argument("--execute", type=int, default=100, help="courses for execution")
     args = parser.parse_args()
     libs = {}
     for name in args.walkers.split(","):
@@ -97,6 +124,7 @@ def main() -> None:
     compass = build_library(MODEL, LibrarySpec())
     libs["compass heavy_hip (3600, the default)"] = (compass, start_for(compass))
     courses_table(libs, args.courses)
+    execution_table(libs, args.execute)
 
 
 if __name__ == "__main__":
