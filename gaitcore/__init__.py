@@ -42,6 +42,7 @@ from gaitcore.planning.search import (
     viable_speeds,
 )
 from gaitcore.planning.viability import ViabilityMap, viability_map
+from gaitcore.planning.walker_library import GaitLibrarySpec, build_walker_library
 from gaitcore.terrain.generators import generate_terrain, random_blocks, random_stones, stairs
 from gaitcore.terrain.profiles import (
     Blocks,
@@ -122,6 +123,7 @@ __all__ = [
     "ExecutionStatus",
     "Flat",
     "FootholdRules",
+    "GaitLibrarySpec",
     "GaitLimits",
     "GaitStatus",
     "Goal",
@@ -171,6 +173,7 @@ __all__ = [
     "basin_of_attraction",
     "bifurcation_diagram",
     "build_library",
+    "build_walker_library",
     "doubling_from_diagram",
     "doubling_from_eigenvalues",
     "execute",
