@@ -11,8 +11,10 @@ block.
 ``viable`` counts the courses on which a plan exists at all for that library: the
 terrain-aware backward recursion (:mod:`gaitcore.planning.viability`) is exact, so a course it
 rejects has no plan in the library, and no planner can do better. Its time ("map") is
-spent once per terrain and goal; ``best_first_viability`` is timed with the map built
-(first plan, time limit 10 s) and reused (a replan, 1 s).
+spent once per terrain and goal, with the compiled kernels, against the numpy path
+(``compiled=False``, the same map) timed on the same courses in the same run;
+``best_first_viability`` is timed with the map built (first plan, time limit 10 s) and
+reused (a replan, 1 s).
 
 Then the library generation time on all cores against one process (the baseline, same
 run), and the receding-horizon success rate in the full simulation.
@@ -35,7 +37,7 @@ from _timing import median_seconds
 from gaitcore import CompassGait, random_blocks
 from gaitcore.planning.execute import execute
 from gaitcore.planning.library import LibrarySpec, build_library
-from gaitcore.planning.search import PLANNERS, Goal, Start, plan
+from gaitcore.planning.search import PLANNERS, Goal, PlanStart, plan
 from gaitcore.planning.viability import viability_map
 
 MODEL = CompassGait.heavy_hip()
@@ -64,7 +66,7 @@ def course(seed: int, change: float, band: float):
                          run_up=RUN_UP)
 
 
-def start_for(lib) -> Start:
+def start_for(lib) -> PlanStart:
     """Stance 2.9 m before the first block in the 0.3 m flat configuration, at the entry
     speed of the fastest steady gait there: the highest restricted fixed point of the
     flat periodic primitives, cut to its own admissible interval."""
@@ -72,10 +74,10 @@ def start_for(lib) -> Start:
     k = np.flatnonzero((lib.start == c) & (lib.end == c) & lib.feasible)
     d2 = lib.delta[c] ** 2
     z_star = d2 * lib.psi_f[k] / (1.0 - d2 * lib.gamma_f[k])
-    return Start(0.1 - RUN_UP, c, float(np.clip(z_star, lib.z_lo[k], lib.z_hi[k]).max()))
+    return PlanStart(0.1 - RUN_UP, c, float(np.clip(z_star, lib.z_lo[k], lib.z_hi[k]).max()))
 
 
-def _target(start: Start, goal: Goal, lib) -> float:
+def _target(start: PlanStart, goal: Goal, lib) -> float:
     if goal.x is not None:
         return goal.x
     return start.x + goal.steps * float(lib.configurations[:, 0].min())
@@ -105,15 +107,21 @@ def planner_table(n_courses: int, only: str | None) -> None:
         for cname, (change, band, goals) in COURSES.items():
             terrains = [course(s, change, band) for s in range(n_courses)]
             for gname, goal in goals:
-                maps, viable = [], 0
+                maps, slow, viable = [], [], 0
                 for t in terrains:
+                    target = _target(start, goal, lib)
                     t0 = time.perf_counter()
-                    vmap = viability_map(lib, t, start.x, _target(start, goal, lib))
+                    viability_map(lib, t, start.x, target, compiled=False)
+                    slow.append(time.perf_counter() - t0)
+                    t0 = time.perf_counter()
+                    vmap = viability_map(lib, t, start.x, target)
                     maps.append(time.perf_counter() - t0)
                     viable += bool(vmap.contains(start.x, start.configuration, start.z))
                 print(f"{name:40s} {cname:8s} {gname:9s} {'(viable: a plan exists)':28s} "
                       f"{viable:4d}/{n_courses:<3d} {np.median(maps) * 1e3:8.1f} "
-                      f"{np.percentile(maps, 95) * 1e3:8.1f} {'map':>7s}", flush=True)
+                      f"{np.percentile(maps, 95) * 1e3:8.1f} {'map':>7s}  (numpy map: "
+                      f"p50 {np.median(slow) * 1e3:.1f} ms, "
+                      f"{np.median(slow) / np.median(maps):.1f}× slower)", flush=True)
                 for p in PLANNERS:
                     if p == "best_first_viability":
                         first, again = [], []

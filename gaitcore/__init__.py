@@ -36,12 +36,14 @@ from gaitcore.planning.search import (
     FootholdRules,
     Goal,
     Plan,
+    PlanStart,
     PlanStatus,
     Start,
     plan,
     viable_speeds,
 )
 from gaitcore.planning.viability import ViabilityMap, viability_map
+from gaitcore.planning.walker_library import GaitLibrarySpec, build_walker_library
 from gaitcore.terrain.generators import generate_terrain, random_blocks, random_stones, stairs
 from gaitcore.terrain.profiles import (
     Blocks,
@@ -122,6 +124,7 @@ __all__ = [
     "ExecutionStatus",
     "Flat",
     "FootholdRules",
+    "GaitLibrarySpec",
     "GaitLimits",
     "GaitStatus",
     "Goal",
@@ -145,6 +148,7 @@ __all__ = [
     "PeriodDoubling",
     "PeriodOneBranch",
     "Plan",
+    "PlanStart",
     "PlanStatus",
     "Polyline",
     "PrimitiveLibrary",
@@ -152,7 +156,7 @@ __all__ = [
     "Simulation",
     "SingularConstraintError",
     "Slope",
-    "Start",
+    "Start",  # the former name of PlanStart
     "StepMap",
     "StepPrediction",
     "StepRecord",
@@ -171,6 +175,7 @@ __all__ = [
     "basin_of_attraction",
     "bifurcation_diagram",
     "build_library",
+    "build_walker_library",
     "doubling_from_diagram",
     "doubling_from_eigenvalues",
     "execute",

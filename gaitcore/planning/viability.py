@@ -9,7 +9,8 @@ checks as the planner) reaches the goal:
 
     V(x, a) = ∪_k [Z_lo, Z_hi]_k ∩ f_k⁻¹(V(x + L_c, c)),   f_k(Z) = δ_c² (Γ_k Z + Ψ_k),
 
-over the primitives ``k = (a → c)`` with a valid foothold from ``x``; ``V = [0, ∞)`` at
+over the primitives ``k = (a → c)`` with a valid foothold from ``x`` (``f_k`` is the
+primitive's :class:`~gaitcore.planning.intervals.StepMap`); ``V = [0, ∞)`` at
 the goal. Each ``f_k`` is affine and increasing, so every ``V`` is a finite union of
 intervals, kept sorted and disjoint. At most :data:`MAX_INTERVALS` are kept per node: past
 that the two closest are joined, which only enlarges ``V`` (every viable speed stays
@@ -28,9 +29,9 @@ import time
 from dataclasses import dataclass
 
 import numpy as np
-import numpy.typing as npt
 
 from gaitcore.planning.footholds import FootholdRules, Footholds
+from gaitcore.planning.kernels import union_into
 from gaitcore.planning.library import PrimitiveLibrary
 from gaitcore.terrain.profiles import Terrain
 
@@ -76,8 +77,8 @@ class ViabilityMap:
         s = self.sets[i, configuration]
         return s[~np.isnan(s[:, 0])]
 
-    def contains(self, x: npt.ArrayLike, configuration: npt.ArrayLike, z: npt.ArrayLike
-                 ) -> np.ndarray:
+    def contains(self, x: float | np.ndarray, configuration: int | np.ndarray,
+                 z: float | np.ndarray) -> np.ndarray:
         """Whether each ``z`` lies in ``V(x, a)``: True at or beyond the target, False
         off the lattice."""
         x, a, z = np.broadcast_arrays(np.asarray(x, float), np.asarray(configuration, int),
@@ -153,10 +154,13 @@ def _merge(owner: np.ndarray, lo: np.ndarray, hi: np.ndarray, out: np.ndarray) -
 
 def viability_map(library: PrimitiveLibrary, terrain: Terrain, start_x: float,
                   target: float, rules: FootholdRules = FootholdRules(), *,
-                  deadline: float | None = None) -> ViabilityMap:
+                  deadline: float | None = None, compiled: bool = True) -> ViabilityMap:
     """The viable sets of every lattice foothold between ``start_x`` and ``target``.
 
     ``deadline`` (a ``time.perf_counter()`` value): past it, raise :class:`TimeoutError`.
+    ``compiled``: check the swings and join the intervals with the compiled kernels
+    (:mod:`gaitcore.planning.kernels`: the same booleans and the same intervals) instead
+    of :meth:`~gaitcore.planning.footholds.Footholds.swing` and numpy.
     """
     if not (math.isfinite(start_x) and math.isfinite(target)):
         raise ValueError(f"start_x and target must be finite, got {start_x!r}, {target!r}")
@@ -166,12 +170,15 @@ def viability_map(library: PrimitiveLibrary, terrain: Terrain, start_x: float,
     positions = _lattice(float(start_x), float(target), np.unique(lengths))
     n_pos, n_cfg = positions.size, len(lib.configurations)
     sets = np.full((n_pos, n_cfg, MAX_INTERVALS, 2), np.nan)
+    configs = np.arange(n_cfg)
     ks = np.flatnonzero(lib.feasible)
-    starts, ends = lib.start[ks], lib.end[ks]
-    d2 = lib.delta[ends] ** 2
-    gamma, psi, z_lo, z_hi = lib.gamma_f[ks], lib.psi_f[ks], lib.z_lo[ks], lib.z_hi[ks]
+    starts, ends = lib.start[ks].astype(np.int64), lib.end[ks]
+    z_lo, z_hi = lib.z_lo[ks], lib.z_hi[ks]
     footholds = Footholds(lib, terrain, rules)
     ground = terrain.height(positions)
+    # Valid landings of every configuration from every foothold, in one call.
+    landing = footholds.landing((positions[:, None] + lengths).ravel(),
+                                (ground[:, None] + heights).ravel()).reshape(n_pos, n_cfg)
     exact = True
     moves: list[np.ndarray | None] = [np.empty(0, dtype=int)] * n_pos
     for i in range(n_pos - 1, -1, -1):
@@ -183,23 +190,30 @@ def viability_map(library: PrimitiveLibrary, terrain: Terrain, start_x: float,
             sets[i, :, 0] = (0.0, math.inf)
             moves[i] = None
             continue
-        x_new = x + lengths[ends]
+        # Per configuration: is the foothold on the lattice, viable, and a valid landing?
+        x_new = x + lengths
         j = np.clip(np.searchsorted(positions, x_new - _QUANTUM), 0, n_pos - 1)
         ok = np.abs(positions[j] - x_new) <= _QUANTUM
-        nxt = sets[j, ends]                                       # (K, M, 2)
-        ok &= ~np.isnan(nxt[:, 0, 0])
+        ok &= ~np.isnan(sets[j, configs, 0, 0])
         if not ok.any():
             continue
         h = float(ground[i])
-        ok &= footholds.landing(x + lengths, h + heights)[ends]   # per configuration
-        sel = np.flatnonzero(ok)
-        sel = sel[footholds.swing(ks[sel], x, h, x_new[sel], h + heights[ends[sel]])]
+        ok &= landing[i]
+        sel = np.flatnonzero(ok[ends])
+        swing = footholds.swing_compiled if compiled else footholds.swing
+        e = ends[sel]
+        sel = sel[swing(ks[sel], x, h, x_new[e], h + heights[e])]
         if sel.size == 0:
             continue
+        nxt = sets[j[ends[sel]], ends[sel]]                       # (k, M, 2)
         moves[i] = ks[sel]
         # Preimage of every successor interval under the step map, cut to the interval.
-        lo = (nxt[sel, :, 0] / d2[sel, None] - psi[sel, None]) / gamma[sel, None]
-        hi = (nxt[sel, :, 1] / d2[sel, None] - psi[sel, None]) / gamma[sel, None]
+        step = lib.step_map(ks[sel, None])
+        lo, hi = step.preimage(nxt[:, :, 0]), step.preimage(nxt[:, :, 1])
+        if compiled:
+            exact &= union_into(starts[sel], lo, hi, z_lo[sel], z_hi[sel], sets[i],
+                                MAX_INTERVALS)
+            continue
         lo = np.maximum(lo, z_lo[sel, None])
         hi = np.minimum(hi, z_hi[sel, None])
         keep = ~np.isnan(lo) & (lo <= hi)

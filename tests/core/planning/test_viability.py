@@ -6,13 +6,13 @@ import types
 import numpy as np
 import pytest
 
-from gaitcore import Blocks, random_blocks
+from gaitcore import Blocks, SteppingStones, random_blocks
 from gaitcore.planning import search as search_module
 from gaitcore.planning import viability as viability_module
 from gaitcore.planning.execute import execute
 from gaitcore.planning.footholds import FootholdRules, Footholds
 from gaitcore.planning.library import LibrarySpec, build_library
-from gaitcore.planning.search import Goal, PlanStatus, Start, plan
+from gaitcore.planning.search import Goal, PlanStart, PlanStatus, plan
 from gaitcore.planning.viability import MAX_INTERVALS, viability_map
 from tests.planning_fixtures import PLANNING_MODEL, start_speed
 
@@ -92,7 +92,7 @@ def test_sets_are_sorted_disjoint_and_bounded(small):
 def test_an_empty_start_set_is_a_proof_that_exhaustive_search_confirms(small):
     # A 10 cm wall: no primitive climbs it, so nothing gets past it.
     terrain = Blocks(np.array([-3.0, 0.5, 5.0]), np.array([0.0, 0.1]))
-    start = Start(-0.5, small.configuration_of(0.25, 0.0), start_speed(small, 0.25))
+    start = PlanStart(-0.5, small.configuration_of(0.25, 0.0), start_speed(small, 0.25))
     p = plan(small, terrain, start, Goal(x=1.5), planner="best_first_viability", **BUDGET)
     assert p.status is PlanStatus.NO_PLAN and p.nodes_expanded == 0
     assert "no plan exists in this library" in p.message
@@ -104,7 +104,7 @@ def test_viability_planner_succeeds_whenever_the_start_is_viable(small):
     for seed in range(6):
         terrain = random_blocks(seed=seed, length=4.0, height_change=(-0.025, 0.025),
                                 height_step=0.025, max_height=0.025)
-        start = Start(-0.9, small.configuration_of(0.25, 0.0), start_speed(small, 0.25))
+        start = PlanStart(-0.9, small.configuration_of(0.25, 0.0), start_speed(small, 0.25))
         vmap = viability_map(small, terrain, start.x, 3.0, RULES)
         p = plan(small, terrain, start, Goal(x=3.0), planner="best_first_viability",
                  **BUDGET)
@@ -120,7 +120,7 @@ def test_viability_planner_succeeds_whenever_the_start_is_viable(small):
 def test_steps_goal_uses_a_necessary_target(small):
     terrain = random_blocks(seed=4, length=6.0, height_change=(-0.025, 0.025),
                             height_step=0.025, max_height=0.025)
-    start = Start(-0.9, small.configuration_of(0.25, 0.0), start_speed(small, 0.25))
+    start = PlanStart(-0.9, small.configuration_of(0.25, 0.0), start_speed(small, 0.25))
     p = plan(small, terrain, start, Goal(steps=8), planner="best_first_viability", **BUDGET)
     g = plan(small, terrain, start, Goal(steps=8), planner="greedy", **BUDGET)
     for r in (p, g):
@@ -167,7 +167,7 @@ def test_every_primitive_comes_down_onto_its_foothold(small):
 
 def test_a_step_up_is_planned_and_walked_in_the_full_simulation(small):
     terrain = Blocks(np.array([-3.0, 0.4, 5.0]), np.array([0.0, 0.025]))
-    start = Start(-0.9, small.configuration_of(0.25, 0.0), start_speed(small, 0.25))
+    start = PlanStart(-0.9, small.configuration_of(0.25, 0.0), start_speed(small, 0.25))
     run = execute(small, terrain, start, Goal(x=1.5), planner="best_first_viability",
                   sample_dt=None)
     assert run.status.value == "success", run.message
@@ -185,7 +185,7 @@ def test_the_map_keeps_to_the_planning_time_limit(small, monkeypatch):
     monkeypatch.setattr(viability_module, "time", clock)
     terrain = random_blocks(seed=5, length=30.0, height_change=(-0.025, 0.025),
                             height_step=0.025, max_height=0.025)
-    start = Start(-0.9, small.configuration_of(0.25, 0.0), start_speed(small, 0.25))
+    start = PlanStart(-0.9, small.configuration_of(0.25, 0.0), start_speed(small, 0.25))
     p = plan(small, terrain, start, Goal(x=25.0), planner="best_first_viability",
              time_limit=0.5)
     assert p.status is PlanStatus.TIME_LIMIT and "time_limit" in p.message
@@ -212,3 +212,27 @@ def test_the_flat_swing_shortcut_equals_the_full_clearance_check(small):
             np.testing.assert_array_equal(a, b, err_msg=f"x = {x}")
             checked += keep.sum()
     assert checked > 10_000
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2, 3])
+def test_the_compiled_map_equals_the_numpy_map_exactly(small, planning_library, seed):
+    """The compiled swing checks and interval union make the same map, bit for bit, as
+    the numpy reference on random ±5 cm block courses and stepping stones (every set,
+    every move list, the exactness flag)."""
+    rng = np.random.default_rng(seed)
+    terrains = [random_blocks(seed=seed, length=5.0, block_length=(0.3, 1.0),
+                              height_change=(-0.05, 0.05), height_step=0.025,
+                              max_height=0.05)]
+    lengths, gaps = rng.uniform(0.3, 0.8, 12), rng.uniform(0.05, 0.2, 12)
+    starts = -3.0 + np.concatenate([[0.0], np.cumsum(lengths + gaps)[:-1]])
+    terrains.append(SteppingStones(starts, starts + lengths,
+                                   rng.choice([-0.025, 0.0, 0.025], 12)))
+    for lib in (small, planning_library):
+        for terrain in terrains:
+            fast = viability_map(lib, terrain, -0.9, 3.5, RULES)
+            slow = viability_map(lib, terrain, -0.9, 3.5, RULES, compiled=False)
+            np.testing.assert_array_equal(fast.sets, slow.sets)
+            assert fast.exact == slow.exact
+            for a, b in zip(fast.moves, slow.moves, strict=True):
+                assert (a is None and b is None) or np.array_equal(a, b)
+            assert np.isfinite(fast.sets).any(), "some foothold must be viable"
