@@ -55,10 +55,12 @@ def _controller(factory: Callable[[CompassGait], Any] | None, model: CompassGait
     return None if factory is None else factory(model)
 
 
-Start = tuple[np.ndarray, np.ndarray] | Callable[[CompassGait], tuple[np.ndarray, np.ndarray]]
+#: An initial state ``(q0, dq0)``, or a recipe ``model -> (q0, dq0)`` made in the worker.
+InitialState = (tuple[np.ndarray, np.ndarray]
+                | Callable[[CompassGait], tuple[np.ndarray, np.ndarray]])
 
 
-def run_simulation(model: CompassGait, start: Start, terrain: Terrain,
+def run_simulation(model: CompassGait, start: InitialState, terrain: Terrain,
                    controller: Callable[[CompassGait], Any] | None, options: dict[str, Any],
                    request: dict[str, Any] | None, result_id: str,
                    progress: Progress | None = None) -> Output:
