@@ -60,7 +60,7 @@ from gaitcore.vhc.constraints import (
     step_on_terrain,
 )
 from gaitcore.vhc.controller import ConstraintController
-from gaitcore.vhc.gaits import GAIT_NAMES, HZDGait, hzd_gait
+from gaitcore.vhc.gaits import GAIT_NAMES, HZDGait, hzd_gait, on_constraint_state
 from gaitcore.vhc.impact_factor import (
     GaitStatus,
     ImpactFactor,
@@ -191,6 +191,7 @@ __all__ = [
     "load_urdf",
     "make_impact_invariant",
     "make_invariant",
+    "on_constraint_state",
     "optimize_gait",
     "period_one_branch",
     "plan",

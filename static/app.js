@@ -9,7 +9,7 @@ import { LimitCycle } from "./js/limitcycle.js";
 import { ModelPanel } from "./js/model.js";
 import { Planner } from "./js/plan.js";
 import { Simulate } from "./js/simulate.js";
-import { ScenarioLinkError, Store, decodeHash, defaultScenario, parseScenario } from "./js/state.js";
+import { ScenarioLinkError, Store, decodeHash, defaultScenario, exportScenario, parseScenario } from "./js/state.js";
 import { VizView } from "./js/viz.js";
 
 const TABS = ["design", "simulate", "cycle", "plan", "analysis"];
@@ -45,7 +45,7 @@ function wireTabs(store) {
 function wireScenario(store, panels) {
   const status = $("#app-status");
   $("#scenario-export").addEventListener("click", () => {
-    download("gait-explorer-scenario.json", JSON.stringify(store.s, null, 2));
+    download("gait-explorer-scenario.json", JSON.stringify(exportScenario(store.s), null, 2));
   });
   $("#scenario-import").addEventListener("change", async (e) => {
     const file = e.target.files[0];

@@ -27,9 +27,10 @@ import numpy as np
 
 from gaitcore.model.compass import CompassGait
 from gaitcore.terrain.profiles import Flat, Slope, Terrain
-from gaitcore.vhc.constraints import BezierConstraint, step_constraint
+from gaitcore.vhc.constraints import BezierConstraint, Constraint, step_constraint
 from gaitcore.vhc.controller import ConstraintController
 from gaitcore.vhc.impact_factor import (
+    GaitStatus,
     ImpactFactor,
     RestrictedFixedPoint,
     fixed_point,
@@ -76,11 +77,40 @@ class HZDGait:
         return ConstraintController(self.model, self.constraint, kp=kp, kd=kd, u_max=u_max)
 
     def initial_state(self, z0: float | None = None) -> tuple[np.ndarray, np.ndarray]:
-        """The post-impact state on the constraint with ``θ̇² = z0`` (default ``Z*``)."""
-        z = self.fixed_point().z_star if z0 is None else float(z0)
+        """The post-impact state on the constraint with ``θ̇² = z0`` (default ``Z*``):
+        :func:`on_constraint_state`."""
+        return on_constraint_state(self.model, self.constraint, z0=z0)
+
+
+def on_constraint_state(model: CompassGait, constraint: Constraint,
+                        next_constraint: Constraint | None = None, *,
+                        z0: float | None = None, num: int = 1001
+                        ) -> tuple[np.ndarray, np.ndarray]:
+    """The state at the start of ``constraint``: ``q = Φ(θ0)``, ``q̇ = Φ'(θ0) √z0``.
+
+    ``z0`` [rad²/s²] is the entry speed ``θ̇0²``; None takes the restricted fixed point
+    ``Z* = δ²Ψ / (1 − δ²Γ)`` of ``constraint`` followed by ``next_constraint`` (default:
+    itself; δ of that impact), on a ``num``-point zero-dynamics grid — the post-impact
+    speed of the periodic gait, so an impact-invariant constraint starts on its orbit
+    (docs/theory.md §10.3, [WGC07 §6.3]).
+
+    Raises ValueError naming ``z0`` when it is not a finite number > 0, or when it is
+    left out and the constraints have no periodic speed (no fixed point, or one where
+    the walker stalls or walks backwards).
+    """
+    if z0 is None:
+        after = constraint if next_constraint is None else next_constraint
+        fp = fixed_point(zero_dynamics(model, constraint, num=num),
+                         impact_factor(model, constraint, after))
+        if fp.status not in (GaitStatus.STABLE, GaitStatus.UNSTABLE):
+            raise ValueError(f"z0 is needed: the constraint has no periodic speed to start "
+                             f"from ({fp.message})")
+        z = fp.z_star
+    else:
+        z = float(z0)
         if not (math.isfinite(z) and z > 0.0):
-            raise ValueError(f"z0 must be a finite number > 0, got {z0!r}")
-        return self.constraint.state(self.constraint.theta0, math.sqrt(z))
+            raise ValueError(f"z0 must be a finite number > 0 (θ̇0² [rad²/s²]), got {z0!r}")
+    return constraint.state(constraint.theta0, math.sqrt(z))
 
 
 def _designed_step(model: CompassGait, terrain: Terrain, step_length: float,
@@ -117,4 +147,4 @@ def hzd_gait(name: str = "flat") -> HZDGait:
                    constraint=curve, step_length=length)
 
 
-__all__ = ["GAIT_NAMES", "HZDGait", "hzd_gait"]
+__all__ = ["GAIT_NAMES", "HZDGait", "hzd_gait", "on_constraint_state"]

@@ -1,100 +1,90 @@
 """``gait-explorer library build`` and ``gait-explorer plan``: motion primitives [MU13].
 
-A library is built from a :class:`gaitcore.LibrarySpec` (a JSON object of its fields,
-flags overriding them) and saved as ``.npz``. ``plan`` reads the scenario's
-``planning`` section::
+Both read the REST API's request bodies into its own pydantic models, as the other
+commands do (:mod:`server.cli.scenario`):
 
-    "planning": {
-      "planner": "best_first_viability",   "cost": "steps",
-      "start": {"x": -0.9, "step_length": 0.3, "height_change": 0.0, "z": θ̇⁺² (optional)},
-      "goal": {"x": 3.0, "steps": null},
-      "max_nodes": 200000, "time_limit": 5.0, "z_resolution": 0.01, "heuristic_weight": 2.0,
-      "rules": {"edge_margin": m, "clearance": m, "min_step_length": m,
-                "height_tolerance": m},
-      "execute": false
-    }
+- ``library build --spec FILE``: the body of ``POST /api/libraries`` (``model`` and
+  ``spec``; flags override the spec's fields), saved as ``.npz``;
+- ``plan --scenario FILE``: the body of ``POST /api/plan`` (``"kind": "plan"``; with
+  ``--execute``, of ``POST /api/plan/execute``) with the library of ``--library
+  FILE.npz`` (or one built first from ``--build-library FILE``, a ``POST /api/libraries``
+  body) in place of the body's ``library`` id, run by the API's planning tasks
+  (:mod:`server.compute.tasks.planning`).
 
-and plans over the scenario's terrain with ``library.file`` (or ``--library``), or with
-a library built from ``library.spec``.
+The JSON written is the API's result (``PlanResult``, ``ExecutionResult``) without its
+``result_id``; the CSV is its table (a row per step; an execution's walk samples).
 """
 
 from __future__ import annotations
 
 import argparse
-import dataclasses
-import math
+import json
+import tempfile
 import zipfile
+from pathlib import Path
 from typing import Any
 
-import numpy as np
+from pydantic import BaseModel, ValidationError
 
-from gaitcore import (
-    COSTS,
-    PLANNERS,
-    FootholdRules,
-    Goal,
-    LibrarySpec,
-    Plan,
-    PrimitiveLibrary,
-    Start,
-    build_library,
-    execute,
-    plan,
-)
+from gaitcore import COSTS, PLANNERS, PrimitiveLibrary, build_library
+from server.api.schemas.common import PRESETS, build_model
+from server.api.schemas.library import LibraryRequest
+from server.api.schemas.plan import ExecuteRequest, PlanRequest
 from server.cli import scenario as sc
-from server.cli.output import ProgressBar, output_format, status, to_csv, to_json, write
+from server.cli.output import ProgressBar, output_format, status, to_json, write
+from server.compute.tasks import planning
 
-SPEC_FIELDS = tuple(f.name for f in dataclasses.fields(LibrarySpec))
-PLANNING_KEYS = ("planner", "cost", "start", "goal", "max_nodes", "time_limit",
-                 "z_resolution", "heuristic_weight", "rules", "execute")
-PLAN_COLUMNS = ("step", "primitive", "shape", "foothold_x", "foothold_y", "step_length",
-                "height_change", "z_plus", "z_minus", "energy", "step_time")
+#: ``--spec`` fields a flag overrides, by flag name.
+SPEC_FLAGS = ("step_lengths", "height_changes", "slope_end", "touchdown_descent", "u_max",
+              "mu", "min_normal_force", "grid")
+
+
+def validated(cls: type[BaseModel], raw: dict[str, Any]) -> Any:
+    """``raw`` as ``cls``, validated as the API validates a body (ScenarioError)."""
+    try:
+        return cls.model_validate_json(json.dumps(raw, allow_nan=False))
+    except ValidationError as exc:
+        raise sc.ScenarioError(sc.validation_message(exc)) from None
 
 
 # -- library build -----------------------------------------------------------------------
-def library_spec(raw: Any, path: str) -> LibrarySpec:
-    spec = dict(sc.section(raw or {}, path, SPEC_FIELDS))
-    for key in ("shapes", "pairs"):
-        if spec.get(key) is not None:
-            if not isinstance(spec[key], list):
-                raise sc.fail(f"{path}.{key}", "must be a list of [a, b] pairs")
-            spec[key] = tuple(tuple(sc.numbers(v, f"{path}.{key}[{i}]", 2))
-                              for i, v in enumerate(spec[key]))
-    for key in ("step_lengths", "height_changes"):
-        if key in spec:
-            spec[key] = tuple(sc.numbers(spec[key], f"{path}.{key}"))
-    return sc.checked(path, lambda: LibrarySpec(**spec))
+def library_request(args: argparse.Namespace) -> LibraryRequest:
+    """The ``--spec`` body (or an empty one) with the flags applied."""
+    raw = sc.read_json(args.spec, "--spec") if args.spec is not None else {}
+    if not isinstance(raw, dict):
+        raise sc.fail("spec", "must be a JSON object (the body of POST /api/libraries)")
+    given = raw.get("spec")
+    spec: dict[str, Any] = dict(given) if isinstance(given, dict) else {}
+    spec = {**spec, **{k: getattr(args, k) for k in SPEC_FLAGS if getattr(args, k) is not None}}
+    if args.shape:
+        spec["shapes"] = [list(s) for s in args.shape]
+    if spec:
+        raw["spec"] = spec
+    if getattr(args, "model", None) is not None:
+        raw["model"] = args.model
+    req = validated(LibraryRequest, raw)
+    if req.time_limit is not None:
+        raise sc.fail("time_limit", "a job's wall-clock limit on the server; the command "
+                                    "line builds to the end (Ctrl-C stops it)")
+    return req
 
 
-def _spec_source(args: argparse.Namespace) -> tuple[dict[str, Any], Any, str]:
-    """The spec object, the model entry and the spec's path for messages."""
-    if args.spec is not None and args.scenario is not None:
-        raise sc.ScenarioError("--spec: give --spec or --scenario, not both")
-    if args.scenario is not None:
-        raw = sc.load(args.scenario)
-        lib = sc.section(raw.get("library") or {}, "library", ("file", "spec"))
-        return dict(lib.get("spec") or {}), raw.get("model"), "library.spec"
-    if args.spec is not None:
-        raw = dict(sc.section(sc.read_json(args.spec, "--spec"), "spec", (*SPEC_FIELDS, "model")))
-        return raw, raw.pop("model", None), "spec"
-    return {}, None, "spec"
+def built_library(req: LibraryRequest, workers: int | None,
+                  progress: ProgressBar | None) -> PrimitiveLibrary:
+    """gaitcore.build_library for the request (in ``workers`` processes)."""
+    try:
+        spec = req.spec.build()
+        return build_library(build_model(req.model), spec, workers=workers, progress=progress)
+    except ValueError as exc:
+        raise sc.fail("spec", str(exc)) from exc
 
 
 def cmd_library_build(args: argparse.Namespace) -> int:
-    spec_raw, model_raw, path = _spec_source(args)
-    flags = {"step_lengths": args.step_lengths, "height_changes": args.height_changes,
-             "slope_end": args.slope_end, "touchdown_descent": args.touchdown_descent,
-             "u_max": args.u_max, "mu": args.mu,
-             "min_normal_force": args.min_normal_force, "grid": args.grid,
-             "shapes": [list(s) for s in args.shape] if args.shape else None}
-    spec_raw.update({k: v for k, v in flags.items() if v is not None})
     if not args.output.endswith(".npz"):
         raise sc.ScenarioError(f"--output: a library is a .npz file, got {args.output!r}")
-    walker = sc.model(args.model if args.model is not None else model_raw)
-    spec = library_spec(spec_raw, path)
+    req = library_request(args)
     bar = None if args.no_progress else ProgressBar("primitives")
-    lib = sc.checked(path, lambda: build_library(walker, spec, workers=args.workers,
-                                                 progress=bar))
+    lib = built_library(req, args.workers, bar)
     try:
         lib.save(args.output)
     except OSError as exc:
@@ -107,132 +97,73 @@ def cmd_library_build(args: argparse.Namespace) -> int:
 
 
 # -- plan --------------------------------------------------------------------------------
-def _library(raw: dict[str, Any], args: argparse.Namespace) -> PrimitiveLibrary:
-    lib = sc.section(raw.get("library") or {}, "library", ("file", "spec"))
-    file = args.library if args.library is not None else lib.get("file")
-    if file is not None:
-        try:
-            return PrimitiveLibrary.load(file)
-        except (OSError, KeyError, ValueError, TypeError, EOFError, zipfile.BadZipFile) as exc:
-            # A .npy renamed .npz, an extra or missing array: not this library format.
-            raise sc.ScenarioError(f"library.file: cannot load {file}: not a primitive "
-                                   f"library ({type(exc).__name__}: {exc})") from exc
-    spec = library_spec(lib.get("spec"), "library.spec")
-    walker = sc.model(raw.get("model"))
-    return sc.checked("library.spec", lambda: build_library(walker, spec, workers=args.workers))
+def plan_request(args: argparse.Namespace) -> PlanRequest:
+    """The scenario's body with the flags applied, as a plan (or execute) request."""
+    raw = dict(sc.load(args.scenario))
+    tag = sc.tagged_kind(raw)
+    if tag not in (None, "plan"):
+        raise sc.fail("kind", f"this command takes a 'plan' scenario, got {tag!r}")
+    raw.pop("kind", None)
+    if "library" in raw:
+        raise sc.fail("library", "names a library on a server; on the command line give "
+                                 "--library FILE.npz or --build-library FILE")
+    if args.terrain is not None:
+        raw["terrain"] = args.terrain
+    raw.update({k: getattr(args, k) for k in ("planner", "cost", "max_nodes", "time_limit")
+                if getattr(args, k) is not None})
+    if args.goal_x is not None or args.goal_steps is not None:
+        raw["goal"] = {k: v for k, v in (("x", args.goal_x), ("steps", args.goal_steps))
+                       if v is not None}
+    req = validated(ExecuteRequest if args.execute else PlanRequest, raw)
+    if isinstance(req, ExecuteRequest) and req.job_time_limit is not None:
+        raise sc.fail("job_time_limit", "a job's wall-clock limit on the server; the "
+                                        "command line runs to the end (Ctrl-C stops it)")
+    return req
 
 
-def _start(raw: Any, lib: PrimitiveLibrary, path: str = "planning.start") -> Start:
-    spec = sc.section(raw or {}, path, ("x", "step_length", "height_change", "z"))
-    x = sc.number(spec.get("x", 0.0), f"{path}.x")
-    length = sc.number(spec.get("step_length", float(lib.configurations[0, 0])),
-                       f"{path}.step_length")
-    height = sc.number(spec.get("height_change", 0.0), f"{path}.height_change")
-    c = lib.configuration_of(length, height)
-    if c is None:
-        raise sc.fail(path, f"({length}, {height}) m is not a configuration of the library: "
-                            f"{lib.configurations.tolist()}")
-    z = sc.optional(spec, "z", path, sc.number)
-    return Start(x=x, configuration=c, z=periodic_speed(lib, c, path) if z is None else z)
-
-
-def periodic_speed(lib: PrimitiveLibrary, c: int, path: str) -> float:
-    """The middle of the intersection of the periodic primitives' intervals at ``c``."""
-    k = np.flatnonzero((lib.start == c) & (lib.end == c) & lib.feasible)
-    lo, hi = (float(lib.z_lo[k].max()), float(lib.z_hi[k].min())) if k.size else (1, 0)
-    if not lo <= hi or not math.isfinite(hi):
-        raise sc.fail(f"{path}.z", "needed: the periodic primitives of this configuration "
-                                   "share no entry speed")
-    return 0.5 * (lo + hi)
-
-
-def _options(p: dict[str, Any], path: str = "planning") -> dict[str, Any]:
-    out: dict[str, Any] = {}
-    for key, kind in (("planner", str), ("cost", str), ("max_nodes", sc.integer),
-                      ("time_limit", sc.number), ("z_resolution", sc.number),
-                      ("heuristic_weight", sc.number)):
-        if p.get(key) is not None:
-            out[key] = p[key] if kind is str else kind(p[key], f"{path}.{key}")
-    if out.get("planner", PLANNERS[0]) not in PLANNERS:
-        raise sc.fail(f"{path}.planner", f"must be one of {', '.join(PLANNERS)}, got "
-                                         f"{out['planner']!r}")
-    if out.get("cost", COSTS[0]) not in COSTS:
-        raise sc.fail(f"{path}.cost", f"must be one of {', '.join(COSTS)}, got {out['cost']!r}")
-    if p.get("rules") is not None:
-        names = tuple(f.name for f in dataclasses.fields(FootholdRules))
-        rules = sc.section(p["rules"], f"{path}.rules", names)
-        out["rules"] = FootholdRules(**{k: sc.number(v, f"{path}.rules.{k}")
-                                        for k, v in rules.items()})
-    return out
-
-
-def _goal(raw: Any, path: str = "planning.goal") -> Goal:
-    spec = sc.section(raw or {}, path, ("x", "steps"))
-    goal = Goal(x=sc.optional(spec, "x", path, sc.number),
-                steps=sc.optional(spec, "steps", path, sc.integer))
-    if goal.x is None and goal.steps is None:
-        raise sc.fail(path, "needs an x to reach [m] or a number of steps")
-    return goal
-
-
-def plan_body(p: Plan, lib: PrimitiveLibrary) -> dict[str, Any]:
-    ends = lib.end[p.primitives]
-    return {
-        "status": p.status.value, "message": p.message, "ok": p.ok, "planner": p.planner,
-        "cost_kind": p.cost_kind, "cost": p.cost, "steps": p.steps,
-        "total_time": p.total_time, "nodes_expanded": p.nodes_expanded,
-        "wall_time": p.wall_time, "entry_interval": list(p.entry_interval),
-        "primitives": p.primitives.tolist(), "shapes": lib.shape[p.primitives].tolist(),
-        "configurations": lib.configurations[ends].tolist(),
-        "footholds": p.footholds.tolist(), "z_plus": p.z_plus.tolist(),
-        "z_minus": p.z_minus.tolist(), "energy": p.energy.tolist(),
-        "step_times": p.step_times.tolist(),
-        "constraints": [{"kind": "bezier", "coefficients": lib.coefficients[k].tolist(),
-                         "theta0": float(lib.theta0[k]), "thetaf": float(lib.thetaf[k])}
-                        for k in p.primitives],
-    }
-
-
-def plan_table(p: Plan, lib: PrimitiveLibrary) -> np.ndarray:
-    ends = lib.end[p.primitives]
-    return np.column_stack([np.arange(p.steps), p.primitives, lib.shape[p.primitives],
-                            p.footholds[1:], lib.configurations[ends], p.z_plus, p.z_minus,
-                            p.energy, p.step_times]).reshape(p.steps, len(PLAN_COLUMNS))
+def library_file(args: argparse.Namespace, scratch: Path) -> str:
+    """The ``.npz`` to plan with: ``--library``, or the one ``--build-library`` makes."""
+    if (args.library is None) == (args.build_library is None):
+        raise sc.ScenarioError("--library: give a library file (--library FILE.npz) or a "
+                               "library to build (--build-library FILE), one of them")
+    if args.build_library is not None:
+        spec = argparse.Namespace(spec=args.build_library, shape=None,
+                                  **dict.fromkeys(SPEC_FLAGS))
+        path = scratch / "library.npz"
+        built_library(library_request(spec), args.workers, None).save(path)
+        return str(path)
+    try:
+        planning.library_at(args.library)
+    except (OSError, KeyError, ValueError, TypeError, EOFError, zipfile.BadZipFile) as exc:
+        # A .npy renamed .npz, an extra or missing array: not this library format.
+        raise sc.ScenarioError(f"--library: cannot load {args.library}: not a primitive "
+                               f"library ({type(exc).__name__}: {exc})") from exc
+    return str(args.library)
 
 
 def cmd_plan(args: argparse.Namespace) -> int:
-    raw = dict(sc.load(args.scenario))
-    if args.terrain is not None:
-        raw["terrain"] = args.terrain
-    p_raw = dict(sc.section(raw.get("planning") or {}, "planning", PLANNING_KEYS))
-    for key in ("planner", "cost", "max_nodes", "time_limit"):
-        if getattr(args, key) is not None:
-            p_raw[key] = getattr(args, key)
-    if args.goal_x is not None or args.goal_steps is not None:
-        p_raw["goal"] = {"x": args.goal_x, "steps": args.goal_steps}
-    ground = sc.terrain(raw.get("terrain"))
-    lib = _library(raw, args)
-    start, goal, options = _start(p_raw.get("start"), lib), _goal(p_raw.get("goal")), _options(
-        p_raw)
-    result = sc.checked("planning", lambda: plan(lib, ground, start, goal, **options))
-    body = plan_body(result, lib)
-    ok = result.ok
-    if args.execute or p_raw.get("execute") is True:
-        direct = {k: v for k, v in options.items() if k in ("planner", "cost", "rules")}
-        rest = {k: v for k, v in options.items() if k not in direct}
-        run = sc.checked("planning", lambda: execute(lib, ground, start, goal, sample_dt=None,
-                                                     plan_options=rest, **direct))
-        body["execution"] = {"status": run.status.value, "message": run.message,
-                             "ok": run.ok, "max_speed_error": run.max_speed_error,
-                             "footholds": run.footholds.tolist()}
-        ok = ok and run.ok
-        status("plan", f"executed {run.status.value}", run.message)
+    req = plan_request(args)
+    with tempfile.TemporaryDirectory(prefix="gait-explorer-") as scratch:
+        path = library_file(args, Path(scratch))
+        try:
+            terrain = req.terrain.build()
+        except ValueError as exc:
+            raise sc.fail("terrain", str(exc)) from exc
+        name = Path(args.library).stem if args.library is not None else "built"
+        common = (path, name, terrain, req.start.recipe(), req.goal)
+        if isinstance(req, ExecuteRequest):
+            out = planning.run_execute(*common, req.execute_options(), "cli")
+        else:
+            out = planning.run_plan(*common, req.plan_options(), "cli")
+    body = json.loads(out.json)
+    body.pop("result_id", None)
     if output_format(args.format, args.output) == "csv":
-        write(to_csv(PLAN_COLUMNS, plan_table(result, lib)), args.output)
+        write(out.csv(), args.output)
     else:
         write(to_json(body), args.output)
-    status("plan", result.status.value, result.message)
-    return 0 if ok else 1
+    what = "plan" if out.kind == "plan" else "plan --execute"
+    status(what, str(out.summary["status"]), str(out.summary["message"]))
+    return 0 if body["ok"] else 1
 
 
 def add_commands(sub: argparse._SubParsersAction, epilog: str) -> None:
@@ -246,14 +177,12 @@ def add_commands(sub: argparse._SubParsersAction, epilog: str) -> None:
                                        "the library as .npz (progress on stderr).",
                            epilog=epilog, formatter_class=fmt)
     g = p.add_argument_group("spec (flags override the file's fields)")
-    g.add_argument("--spec", metavar="FILE", help="JSON object of LibrarySpec fields "
-                   "(step_lengths, height_changes, slope_end, touchdown_descent, shapes, "
-                   "u_max, mu, "
-                   "min_normal_force, grid, min_step_length, pairs) and optionally model")
-    g.add_argument("--scenario", metavar="FILE", help="or a scenario: its model and "
-                                                      "library.spec")
-    g.add_argument("--model", metavar="NAME", help=f"walker preset: {', '.join(sc.PRESETS)} "
-                   "(default: goswami; the planning examples use heavy_hip)")
+    g.add_argument("--spec", metavar="FILE", help="the body of POST /api/libraries: "
+                   '{"model": …, "spec": {step_lengths, height_changes, slope_end, '
+                   "touchdown_descent, shapes, u_max, mu, min_normal_force, grid, "
+                   'min_step_length, pairs}} (examples/scenarios/blocks_library.json)')
+    g.add_argument("--model", metavar="NAME", help=f"walker preset: {', '.join(PRESETS)} "
+                   "(default: heavy_hip, the planning walker)")
     g.add_argument("--step-lengths", nargs="+", type=float, metavar="M",
                    help="horizontal foot displacements of the configurations [m], "
                         "increasing, each < 2 leg lengths")
@@ -287,10 +216,12 @@ def add_commands(sub: argparse._SubParsersAction, epilog: str) -> None:
                                    "also walk it with receding-horizon replanning in the "
                                    "full simulation.", epilog=epilog, formatter_class=fmt)
     g = p.add_argument_group("scenario (flags override the file's fields)")
-    g.add_argument("--scenario", metavar="FILE", help="JSON scenario with terrain, library "
-                   "and planning (examples/scenarios/blocks_plan.json)")
-    g.add_argument("--library", metavar="FILE.npz", help="a library from `library build` "
-                   "(default: library.file, else one built from library.spec)")
+    g.add_argument("--scenario", metavar="FILE", help="the body of POST /api/plan (with "
+                   "--execute: /api/plan/execute) without its library "
+                   "(examples/scenarios/blocks_plan.json)")
+    g.add_argument("--library", metavar="FILE.npz", help="a library from `library build`")
+    g.add_argument("--build-library", metavar="FILE", help="or build one first from this "
+                   "POST /api/libraries body (the --spec of `library build`)")
     g.add_argument("--terrain", metavar="JSON", type=_json_arg, help="terrain as JSON")
     g.add_argument("--planner", help=f"one of {', '.join(PLANNERS)} (default greedy)")
     g.add_argument("--cost", help=f"one of {', '.join(COSTS)} (default steps)")
@@ -300,14 +231,15 @@ def add_commands(sub: argparse._SubParsersAction, epilog: str) -> None:
                                                               "(default 200000)")
     g.add_argument("--time-limit", type=float, metavar="S", help="wall-clock limit of the "
                                                                  "search [s] (default 5)")
-    g.add_argument("--execute", action="store_true", help="also walk the plan in the full "
-                   "simulation, replanning after every step")
+    g.add_argument("--execute", action="store_true", help="walk the plan in the full "
+                   "simulation, replanning after every step (POST /api/plan/execute)")
     g.add_argument("--workers", type=int, metavar="N",
-                   help="processes when building the library from library.spec")
+                   help="processes when building the library (--build-library)")
     g = p.add_argument_group("output")
     g.add_argument("--output", "-o", metavar="FILE", help="write here (default: stdout)")
     g.add_argument("--format", choices=("json", "csv"),
-                   help="json (default) or csv: one row per step (csv for .csv outputs)")
+                   help="json (default) or csv: one row per step, or with --execute the "
+                        "walk's samples (csv for .csv outputs)")
     p.set_defaults(run=cmd_plan)
 
 

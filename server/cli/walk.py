@@ -1,8 +1,10 @@
 """``gait-explorer simulate``, ``limit-cycle`` and ``export``: one walk from a scenario.
 
-Flags override the scenario's fields; without ``--scenario`` the flags are the scenario.
-The JSON written is the body of the REST API's result (``POST /api/simulate``,
-``POST /api/limit-cycle``) without its ``result_id``; the CSV is the result's table.
+A scenario is the REST API's request body (:mod:`server.cli.scenario`), run by the API's
+own task (:mod:`server.compute.tasks.walks`). Flags override the scenario's fields;
+without ``--scenario`` the flags are the scenario. The JSON written is the body of the
+REST API's result (``POST /api/simulate``, ``POST /api/limit-cycle``) without its
+``result_id``; the CSV is the result's table.
 """
 
 from __future__ import annotations
@@ -13,7 +15,9 @@ import json
 import sys
 from typing import Any
 
-from gaitcore import CompassGait, ConstraintController, Terrain, find_limit_cycle, simulate
+from gaitcore import WalkStatus
+from server.api.convert import Output
+from server.api.schemas.common import PRESETS
 from server.cli import scenario as sc
 from server.cli.output import (
     FORMATS,
@@ -23,15 +27,17 @@ from server.cli.output import (
     write,
     write_bytes,
 )
+from server.compute.tasks import walks
 
 
 def add_walk_arguments(parser: argparse.ArgumentParser, *, guess: bool = False) -> None:
     """The scenario file and the flags that override its fields."""
     what = "guess of the post-impact fixed point" if guess else "initial state"
     g = parser.add_argument_group("scenario (flags override the file's fields)")
-    g.add_argument("--scenario", metavar="FILE", help="JSON scenario file (format: "
-                   "`python -m pydoc server.cli.scenario`; examples/scenarios/*.json)")
-    g.add_argument("--model", metavar="NAME", help=f"walker preset: {', '.join(sc.PRESETS)} "
+    g.add_argument("--scenario", metavar="FILE", help="JSON scenario file: the body of "
+                   "POST /api/simulate (or /api/limit-cycle), as the browser exports it "
+                   "(`python -m pydoc server.cli.scenario`; examples/scenarios/*.json)")
+    g.add_argument("--model", metavar="NAME", help=f"walker preset: {', '.join(PRESETS)} "
                    "(default: goswami; parameters only in the file)")
     g.add_argument("--terrain", metavar="JSON", type=_json_object,
                    help='terrain as JSON, e.g. \'{"kind": "slope", "angle": 0.0525}\' or '
@@ -89,53 +95,58 @@ def _json_object(text: str) -> dict[str, Any]:
     return value
 
 
-def scenario(args: argparse.Namespace) -> dict[str, Any]:
-    """The scenario file's object with the flags applied."""
+def scenario(args: argparse.Namespace, kind: str = "simulate") -> dict[str, Any]:
+    """The scenario file's body (as a ``kind`` request) with the flags applied."""
     raw = dict(sc.load(args.scenario))
+    if kind == "limit_cycle":
+        raw = sc.as_limit_cycle(raw)
     if args.model is not None:
         raw["model"] = args.model
     if args.terrain is not None:
         raw["terrain"] = args.terrain
     if args.slope is not None:
         raw["terrain"] = {"kind": "slope", "angle": args.slope}
-    _state_flags(raw, args)
+    _state_flags(raw, args, "guess" if kind == "limit_cycle" else "state")
     _controller_flags(raw, args)
-    for key in ("steps", "t_max", "sample_dt"):
-        if getattr(args, key) is not None:
-            raw[key] = getattr(args, key)
-    if args.impacts_only:
+    names = ("steps", "t_max", "sample_dt", "rtol", "atol") if kind == "simulate" else (
+        "rtol", "atol", "tol", "max_iterations")
+    raw.update({k: getattr(args, k) for k in names if getattr(args, k, None) is not None})
+    if args.impacts_only and kind == "simulate":
         raw["sample_dt"] = None
-    tol = dict(raw.get("tolerances") or {})
-    tol.update({k: getattr(args, k) for k in ("rtol", "atol", "tol", "max_iterations")
-                if getattr(args, k, None) is not None})
-    if tol:
-        raw["tolerances"] = tol
     return raw
 
 
-def _state_flags(raw: dict[str, Any], args: argparse.Namespace) -> None:
+def _state_flags(raw: dict[str, Any], args: argparse.Namespace, key: str) -> None:
+    """``--q/--dq``, ``--drake`` (the ``key`` state) or ``--on-constraint``/``--z0``."""
     given = [name for name, on in (("--q/--dq", args.q is not None or args.dq is not None),
                                    ("--drake", args.drake is not None),
                                    ("--on-constraint", args.on_constraint)) if on]
     if len(given) > 1:
         raise sc.ScenarioError(f"{given[0]}: give one initial state, not also {given[1]}")
+    if (args.on_constraint or args.z0 is not None) and key == "guess":
+        raise sc.ScenarioError("--on-constraint: a limit-cycle search starts from a guess "
+                               "state (--q/--dq or --drake)")
     if args.q is not None or args.dq is not None:
         if args.q is None or args.dq is None:
             raise sc.ScenarioError("--q/--dq: give both")
-        raw["state"] = {"convention": "seed", "q": args.q, "dq": args.dq}
+        raw.pop("start", None)
+        raw[key] = {"convention": "seed", "q": args.q, "dq": args.dq}
     elif args.drake is not None:
-        raw["state"] = {"convention": "drake", "x": args.drake}
+        raw.pop("start", None)
+        raw[key] = {"convention": "drake", "x": args.drake}
     elif args.on_constraint:
-        raw["state"] = {"on_constraint": True}
+        raw.pop("state", None)
+        raw["start"] = {"on_constraint": True}
     if args.z0 is not None:
-        if not (isinstance(raw.get("state"), dict) and "on_constraint" in raw["state"]):
+        if not isinstance(raw.get("start"), dict):
             raise sc.ScenarioError("--z0: only with a start on the constraint (--on-constraint)")
-        raw["state"] = {**raw["state"], "z0": args.z0}
+        raw["start"] = {**raw["start"], "z0": args.z0}
 
 
 def _controller_flags(raw: dict[str, Any], args: argparse.Namespace) -> None:
     if args.gait is not None:
-        old = raw.get("controller") if isinstance(raw.get("controller"), dict) else {}
+        ctrl = raw.get("controller")
+        old: dict[str, Any] = ctrl if isinstance(ctrl, dict) else {}
         gains = {k: v for k, v in old.items() if k in ("kp", "kd", "u_max")}
         raw["controller"] = {"kind": "vhc", "constraint": {"kind": "gait", "name": args.gait},
                              **gains}
@@ -148,73 +159,61 @@ def _controller_flags(raw: dict[str, Any], args: argparse.Namespace) -> None:
         raw["controller"] = {**ctrl, **gains}
 
 
-def build(raw: dict[str, Any]) -> tuple[CompassGait, Terrain, ConstraintController | None,
-                                        tuple[Any, Any]]:
-    """Model, terrain, controller and initial seed state of a scenario."""
-    walker = sc.model(raw.get("model"))
-    ground = sc.terrain(raw.get("terrain"))
-    control = sc.controller(raw.get("controller"), walker)
-    return walker, ground, control, sc.state(raw.get("state"), walker, control)
+def run_simulation(args: argparse.Namespace) -> Output:
+    """The scenario's walk, by the API's own request model and task."""
+    body = sc.request(scenario(args), "simulate")
+    return walks.run_simulation(*body.task_args("cli"))
 
 
-def run_simulation(raw: dict[str, Any]):
-    walker, ground, control, (q0, dq0) = build(raw)
-    options = sc.simulate_options(raw)
-    sim = simulate(walker, q0, dq0, terrain=ground, controller=control, **options)
-    return sim, walker, ground
-
-
-def _emit(output, args: argparse.Namespace) -> None:
+def _emit(output: Output, args: argparse.Namespace) -> dict[str, Any]:
+    """Write the result (JSON without its ``result_id``, or CSV); its body."""
+    body = json.loads(output.json)
+    body.pop("result_id", None)
     if output_format(args.format, args.output) == "csv":
         write(output.csv(), args.output)
     else:
-        body = json.loads(output.json)
-        body.pop("result_id", None)
         write(to_json(body), args.output)
+    return body
+
+
+def _status(command: str, out: Output) -> None:
+    status(command, str(out.summary["status"]), str(out.summary["message"]))
 
 
 def cmd_simulate(args: argparse.Namespace) -> int:
-    from server.api.convert import simulation_output
-
-    sim, walker, ground = run_simulation(scenario(args))
-    _emit(simulation_output(sim, walker, ground, "cli"), args)
-    status("simulate", sim.status.value, sim.message)
-    return 0 if sim.ok else 1
+    out = run_simulation(args)
+    body = _emit(out, args)
+    _status("simulate", out)
+    return 0 if body["ok"] else 1
 
 
 def cmd_limit_cycle(args: argparse.Namespace) -> int:
-    from server.api.convert import limit_cycle_output
-
-    raw = scenario(args)
-    walker, ground, control, (q0, dq0) = build(raw)
-    options = sc.tolerances(raw, ("rtol", "atol", "tol", "max_iterations"))
-    if raw.get("rule") is not None:
-        options["rule"] = sc.simulate_options({"rule": raw["rule"]})["rule"]
-    cycle = find_limit_cycle(walker, q0, dq0, terrain=ground, controller=control, **options)
-    _emit(limit_cycle_output(cycle, walker, ground, "cli"), args)
-    status("limit-cycle", cycle.status.value, cycle.message)
-    return 0 if cycle.converged else 1
+    body = sc.request(scenario(args, "limit_cycle"), "limit_cycle")
+    out = walks.run_limit_cycle(*body.task_args("cli"))
+    body = _emit(out, args)
+    _status("limit-cycle", out)
+    return 0 if body["converged"] else 1
 
 
 def cmd_export(args: argparse.Namespace) -> int:
     from server.viz.service import VizService
+    from server.viz.viewer import stored_walk
 
-    raw = scenario(args)
-    sim, walker, ground = run_simulation(raw)
+    out = run_simulation(args)
     fmt = args.format or ("viser" if args.output.lower().endswith(".viser") else "html")
-    title = args.title or raw.get("title") or f"{sim.status.value}: {sim.message}"
+    title = args.title or f"{out.summary['status']}: {out.summary['message']}"
     service = VizService()
     # viser prints a banner for its recording server: keep stdout for data.
     with contextlib.redirect_stdout(sys.stderr):
         try:
             export = service.export_viser if fmt == "viser" else service.export_html
-            data = export(sim, terrain=ground, model=walker, title=str(title), fps=args.fps)
+            data = export(stored_walk(out), title=str(title), fps=args.fps)
         finally:
             service.stop()
     write_bytes(data, args.output)
-    status("export", sim.status.value, f"{sim.message}; wrote {args.output} "
-                                       f"({len(data)} bytes, {fmt})")
-    return 0 if sim.ok else 1
+    status("export", str(out.summary["status"]), f"{out.summary['message']}; wrote "
+                                                 f"{args.output} ({len(data)} bytes, {fmt})")
+    return 0 if out.summary["status"] == WalkStatus.STEPS_DONE.value else 1
 
 
 def add_commands(sub: argparse._SubParsersAction, epilog: str) -> None:
@@ -253,6 +252,6 @@ def add_commands(sub: argparse._SubParsersAction, epilog: str) -> None:
                    help="default: viser for an --output ending .viser, else html")
     g.add_argument("--fps", type=float, default=30.0, metavar="HZ",
                    help="frames per second of walk time, 1–120 (default 30)")
-    g.add_argument("--title", help="title shown in the recording (default: the scenario's "
-                                   "title, else the walk's status)")
+    g.add_argument("--title", help="title shown in the recording (default: the walk's "
+                                   "status and message)")
     p.set_defaults(run=cmd_export)

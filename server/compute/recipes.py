@@ -7,20 +7,11 @@ calls them with the model to make the controller and the initial state there.
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 
 import numpy as np
 
-from gaitcore import (
-    CompassGait,
-    Constraint,
-    ConstraintController,
-    GaitStatus,
-    fixed_point,
-    impact_factor,
-    zero_dynamics,
-)
+from gaitcore import CompassGait, Constraint, ConstraintController, on_constraint_state
 
 
 @dataclass(frozen=True, eq=False)
@@ -45,24 +36,16 @@ class VHCFactory:
 
 @dataclass(frozen=True)
 class OnConstraintStart:
-    """The state on the first constraint at its start: ``q = Φ(θ0)``, ``q̇ = Φ'(θ0) √z0``.
-
-    ``z0 = None`` takes the restricted fixed point ``Z*`` of the first constraint followed
-    by the second (docs/theory.md §10): the post-impact speed of the periodic gait.
-    """
+    """:func:`gaitcore.on_constraint_state` on the first constraint, followed by the
+    second (``z0`` None: their restricted fixed point ``Z*``); gaitcore's ValueError
+    names the request's field, ``start.z0``."""
 
     first: Constraint
     second: Constraint
     z0: float | None
 
     def __call__(self, model: CompassGait) -> tuple[np.ndarray, np.ndarray]:
-        z = self.z0 if self.z0 is not None else self.fixed_point_speed(model)
-        return self.first.state(self.first.theta0, math.sqrt(z))
-
-    def fixed_point_speed(self, model: CompassGait) -> float:
-        zd = zero_dynamics(model, self.first, num=1001)
-        fp = fixed_point(zd, impact_factor(model, self.first, self.second))
-        if fp.status not in (GaitStatus.STABLE, GaitStatus.UNSTABLE):
-            raise ValueError(f"start.z0 is needed: the first constraint has no periodic "
-                             f"speed to start from ({fp.message})")
-        return fp.z_star
+        try:
+            return on_constraint_state(model, self.first, self.second, z0=self.z0)
+        except ValueError as exc:
+            raise ValueError(f"start.{exc}") from exc

@@ -1,6 +1,8 @@
 // The scenario: everything needed to reproduce what the page shows (model, gait, terrain,
 // simulation, planner and analysis settings). It lives in the URL hash as base64url-encoded JSON, so
-// a link or a reload reproduces it, and it can be exported and imported as a JSON file.
+// a link or a reload reproduces it. Exported as a file it is the walk's request: the body of
+// POST /api/simulate tagged `"kind": "simulate"` (the same file the command line runs), and such
+// a file imports back into the page.
 
 export const FORMAT = "gait-explorer/scenario";
 export const VERSION = 1;
@@ -81,9 +83,89 @@ function fillMissing(base, saved) {
   return out;
 }
 
-/** A scenario read from JSON: checked for its format; only missing parts come from defaults. */
+/** The tag of an exported scenario: the request it is the body of. */
+export const REQUEST_KIND = "simulate";
+
+/**
+ * The body of POST /api/simulate for the scenario's Simulate view: model, terrain, steps and,
+ * for the VHC controller, the designer's constraint started on itself (`start.on_constraint`,
+ * at its periodic speed Z* unless `z0` is set); for the passive walker, Drake's state.
+ */
+export function simulateRequest(s) {
+  const sim = s.simulate;
+  const body = { model: s.model.parameters ?? s.model.preset, terrain: sim.terrain, steps: sim.steps };
+  if (sim.controller.kind === "vhc") {
+    body.controller = { kind: "vhc", constraint: s.gait.constraint, kp: sim.controller.kp, kd: sim.controller.kd };
+    if (sim.controller.u_max !== null) body.controller.u_max = sim.controller.u_max;
+    body.start = { on_constraint: true };
+    if (sim.start.z0 !== null) body.start.z0 = sim.start.z0;
+  } else {
+    body.controller = { kind: "passive" };
+    body.state = { convention: "drake", x: sim.start.drake };
+  }
+  return body;
+}
+
+/** The scenario file the page exports: the simulate request, tagged with its kind. */
+export function exportScenario(s) {
+  return { kind: REQUEST_KIND, ...simulateRequest(s) };
+}
+
+/** Request fields the page sets; a file with others (t_max, rule, …) is run from the command line. */
+const PAGE_FIELDS = new Set(["kind", "model", "terrain", "steps", "controller", "start", "state"]);
+
+/**
+ * A page scenario from an exported request (`kind: "simulate"`): its walk in the Simulate view,
+ * the rest from the defaults. What the page cannot hold is an error naming the field, so an
+ * imported file never posts a different request than it holds.
+ */
+export function scenarioFromRequest(data) {
+  const extra = Object.keys(data).find((k) => !PAGE_FIELDS.has(k));
+  if (extra !== undefined) {
+    throw new Error(`${extra}: the page does not set this field; run this scenario with the command line`);
+  }
+  const s = defaultScenario();
+  s.tab = "simulate";
+  const model = data.model ?? "goswami";
+  s.model = typeof model === "string" ? { preset: model, parameters: null } : { preset: null, parameters: { ...model } };
+  if (data.terrain !== undefined) s.simulate.terrain = data.terrain;
+  if (data.steps !== undefined) s.simulate.steps = data.steps;
+  const c = data.controller ?? { kind: "passive" };
+  if (c.kind === "vhc") {
+    if (!c.constraint || c.constraints !== undefined || c.cycle !== undefined) {
+      throw new Error("controller.constraints: the page holds one constraint for every step (controller.constraint)");
+    }
+    if (!data.start || data.state !== undefined) {
+      throw new Error("start: the page starts a vhc walk on its constraint (start.on_constraint)");
+    }
+    // The API's defaults for gains a hand-written file leaves out.
+    s.simulate.controller = { kind: "vhc", kp: c.kp ?? 400, kd: c.kd ?? 40, u_max: c.u_max ?? null };
+    s.gait = c.constraint.kind === "gait"
+      ? { source: c.constraint.name, constraint: null } : { source: "custom", constraint: c.constraint };
+    s.simulate.start = { ...s.simulate.start, z0: data.start.z0 ?? null };
+  } else if (c.kind === "passive") {
+    if (!data.state || data.state.convention !== "drake" || data.start !== undefined) {
+      throw new Error("state: the page starts a passive walk from Drake's state (convention \"drake\", x)");
+    }
+    s.simulate.controller = { ...s.simulate.controller, kind: "passive" };
+    s.simulate.start = { ...s.simulate.start, drake: [...data.state.x] };
+  } else {
+    throw new Error(`controller.kind: must be "passive" or "vhc", got ${JSON.stringify(c.kind)}`);
+  }
+  return s;
+}
+
+/**
+ * A scenario read from JSON: an exported request (`kind: "simulate"`), or the page's own format
+ * (a link's, or a file saved before exports were requests) checked for its format, where only
+ * missing parts come from defaults.
+ */
 export function parseScenario(data) {
   if (!data || typeof data !== "object") throw new Error("a scenario must be a JSON object");
+  if (data.kind === REQUEST_KIND) return scenarioFromRequest(data);
+  if (data.kind !== undefined) {
+    throw new Error(`kind: the page imports "${REQUEST_KIND}" scenarios, got ${JSON.stringify(data.kind)}`);
+  }
   if (data.format !== FORMAT) {
     throw new Error(`not a gait-explorer scenario (format must be "${FORMAT}")`);
   }

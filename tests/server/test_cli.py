@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import subprocess
 import sys
 from pathlib import Path
@@ -38,8 +39,12 @@ PASSIVE, HZD, BLOCKS = (SCENARIOS / f"{n}.json" for n in ("passive_slope", "hzd_
 
 
 def cli(*args: object, cwd: Path = ROOT) -> subprocess.CompletedProcess[str]:
+    # This checkout's code first, whatever the working directory (an installed copy of the
+    # package would otherwise answer from elsewhere).
+    env = {**os.environ, "PYTHONPATH": os.pathsep.join(
+        [str(ROOT), *filter(None, [os.environ.get("PYTHONPATH")])])}
     return subprocess.run([sys.executable, "-m", "server.cli.main", *map(str, args)],
-                          capture_output=True, text=True, timeout=300, cwd=cwd)
+                          capture_output=True, text=True, timeout=300, cwd=cwd, env=env)
 
 
 def cli_json(*args: object) -> dict:
@@ -89,7 +94,7 @@ def test_simulate_equals_gaitcore_simulate():
     s = scenario(PASSIVE)
     sim = simulate(CompassGait.goswami(), *from_drake(s["state"]["x"]),
                    terrain=Slope(s["terrain"]["angle"]), steps=s["steps"],
-                   sample_dt=s["sample_dt"], **s["tolerances"])
+                   sample_dt=s["sample_dt"], rtol=s["rtol"], atol=s["atol"])
     assert body["status"] == "steps_done" and body["ok"] and len(body["steps"]) == 20
     # The same calls in the same order, and JSON floats round-trip exactly: equal bits.
     assert body["final"]["q"] == sim.q_final.tolist()
@@ -125,7 +130,8 @@ def test_simulate_csv_is_the_trajectory_table(tmp_path):
     table = np.loadtxt(tmp_path / "walk.csv", delimiter=",", skiprows=1, encoding="utf-8")
     s = scenario(PASSIVE)
     sim = simulate(CompassGait.goswami(), *from_drake(s["state"]["x"]),
-                   terrain=Slope(0.0525), steps=3, sample_dt=0.01, **s["tolerances"])
+                   terrain=Slope(0.0525), steps=3, sample_dt=0.01, rtol=s["rtol"],
+                   atol=s["atol"])
     assert table.shape[0] == sim.t.size
     np.testing.assert_array_equal(table[:, 2:4], sim.q)
     np.testing.assert_array_equal(table[:, -4:], to_drake(sim.q, sim.dq))
@@ -169,26 +175,38 @@ def test_limit_cycle_that_fails_exits_1():
 
 
 # -- bad input ---------------------------------------------------------------------------
+# The messages are the REST API's (its 422 ``message`` without ``body.``): the scenario is
+# validated by the same request models.
+STATE = {"state": {"q": [1.5, -3.0], "dq": [1, 0]}}
 BAD_SCENARIOS = [
-    ({"modle": "goswami"}, "scenario: unknown field 'modle'"),
-    ({"model": "giant"}, "model: preset must be one of seed, goswami, heavy_hip"),
-    ({"model": {"leg_mass": 5, "leg_length": 1, "leg_com_from_foot": 1.5}},
-     "model: leg_com_from_foot must lie in (0, leg_length)"),
-    ({"state": {"convention": "drake", "x": [0, 0, 1]}}, "state.x: must be a list of 4"),
-    ({"state": {"q": [1.5, -3.0]}}, "state.dq: must be a list of 2"),
-    ({"state": {"on_constraint": True}}, "state: on_constraint needs a controller"),
-    ({"state": {"on_constraint": True}, "controller": {
+    ({"modle": "goswami"}, "modle: Extra inputs are not permitted"),
+    ({"model": "giant"}, "model.preset: Input should be 'seed', 'goswami' or 'heavy_hip'"),
+    ({"model": {"leg_mass": 5, "leg_length": 1, "leg_com_from_foot": 1.5, "leg_inertia": 0,
+                "hip_mass": 10, "gravity": 9.81}, **STATE},
+     "model.parameters: leg_com_from_foot must lie in (0, leg_length)"),
+    ({"state": {"convention": "drake", "x": [0, 0, 1]}},
+     "state.drake.x: List should have at least 4 items"),
+    ({"state": {"q": [1.5, -3.0]}}, "state.seed.dq: Field required"),
+    ({"start": {"on_constraint": True}}, "start.on_constraint needs a controller of kind "
+                                         "'vhc'"),
+    ({"state": {"on_constraint": True}}, "state.seed.on_constraint: Extra inputs"),
+    ({"start": {"on_constraint": True}, "controller": {
         "kind": "vhc", "constraint": {"kind": "gait", "name": "hill"}}},
-     "controller.constraint.name: must be one of flat, slope"),
-    ({"state": {"q": [1.5, -3.0], "dq": [1, 0]}, "controller": {"kind": "pid"}},
-     "controller.kind: must be 'passive' or 'vhc'"),
-    ({"state": {"q": [1.5, -3.0], "dq": [1, 0]}, "terrain": {"kind": "slope", "angle": 2}},
-     "terrain: angle must lie in"),
-    ({"state": {"q": [1.5, -3.0], "dq": [1, 0]}, "terrain": {"generator": "volcano"}},
-     "terrain: terrain generator must be one of"),
-    ({"state": {"q": [1.5, -3.0], "dq": [1, 0]}, "steps": 0}, "steps must be an integer in"),
-    ({"state": {"q": [1.5, -3.0], "dq": [1, 0]}, "tolerances": {"rtol": "tight"}},
-     "tolerances.rtol: must be a finite number"),
+     "controller.vhc.constraint.gait.name: Input should be 'flat' or 'slope'"),
+    ({**STATE, "controller": {"kind": "pid"}},
+     "controller: Input tag 'pid' found using 'kind' does not match"),
+    ({**STATE, "terrain": {"kind": "slope", "angle": 2}},
+     "terrain.terrain.slope.angle: Input should be less than"),
+    ({**STATE, "terrain": {"generator": "volcano"}},
+     "terrain.generated: Input tag 'volcano' found using 'generator'"),
+    ({**STATE, "steps": 0}, "steps: Input should be greater than or equal to 1"),
+    ({**STATE, "rtol": "tight"}, "rtol: Input should be a valid number"),
+    ({**STATE, "kind": "plan"}, "kind: this command takes a 'simulate' scenario, got 'plan'"),
+    ({**STATE, "kind": "walk"}, "kind: must be one of 'simulate', 'limit_cycle', 'plan'"),
+    ({**STATE, "time_limit": 5}, "time_limit: a job's wall-clock limit on the server"),
+    ({"start": {"on_constraint": True, "z0": 0}, "controller": {
+        "kind": "vhc", "constraint": {"kind": "gait", "name": "flat"}}},
+     "start.z0: Input should be greater than 0"),
 ]
 
 
@@ -207,14 +225,23 @@ def test_bad_scenarios_exit_2_naming_the_field(tmp_path, content, message):
     (["simulate", "--drake", 0, 0, 0.4, -2, "--q", 1.5, -3], "give one initial state"),
     (["simulate", "--drake", 0, 0, 0.4, -2, "--kp", 100], "--kp: only with a vhc controller"),
     (["limit-cycle", "--drake", 0, 0, 0.4, -2, "--terrain",
-      '{"kind": "blocks", "edges": [0, 1], "heights": [0]}'], "a limit cycle needs a periodic"),
+      '{"kind": "blocks", "edges": [0, 1], "heights": [0]}'],
+     "terrain: Input tag 'blocks' found using 'kind' does not match any of the expected "
+     "tags: 'flat', 'slope'"),
+    (["limit-cycle", "--scenario", HZD], "state: a limit-cycle search starts from a guess"),
     (["export", "--scenario", HZD, "--steps", 1, "-o", "w.html", "--fps", 500],
      "fps must lie in [1, 120]"),
     (["library", "build", "--step-lengths", 0.3, 0.2, "-o", "lib.npz"],
      "spec: step_lengths must be strictly increasing"),
+    (["library", "build", "--grid", 3, "-o", "lib.npz"],
+     "spec.grid: Input should be greater than or equal to"),
     (["library", "build", "-o", "lib.txt"], "--output: a library is a .npz file"),
-    (["plan", "--scenario", BLOCKS, "--planner", "dijkstra"], "planning.planner: must be one"),
-    (["plan", "--scenario", BLOCKS, "--library", "nope.npz"], "library.file: cannot load"),
+    (["plan", "--scenario", BLOCKS, "--library", "x.npz", "--planner", "dijkstra"],
+     "planner: Input should be 'greedy'"),
+    (["plan", "--scenario", BLOCKS, "--library", "nope.npz"], "--library: cannot load"),
+    (["plan", "--scenario", BLOCKS], "--library: give a library file"),
+    (["plan", "--scenario", HZD, "--library", "x.npz"], "kind: this command takes a 'plan' "
+                                                        "scenario, got 'simulate'"),
 ])
 def test_bad_flags_exit_2_naming_the_field(tmp_path, args, message):
     out = cli(*args, cwd=tmp_path)  # relative outputs, if any were written, land there
@@ -267,7 +294,7 @@ def test_plan_equals_gaitcore_plan(library_file):
     k = np.flatnonzero((lib.start == c) & (lib.end == c) & lib.feasible)
     start = Start(-0.9, c, float(0.5 * (lib.z_lo[k].max() + lib.z_hi[k].min())))
     ref = plan(lib, course, start, Goal(x=3.0), planner="best_first_viability",
-               time_limit=30.0)
+               time_limit=s["time_limit"])
     assert body["ok"] and body["status"] == "success"
     assert body["primitives"] == ref.primitives.tolist()
     assert body["footholds"] == ref.footholds.tolist()
@@ -275,16 +302,23 @@ def test_plan_equals_gaitcore_plan(library_file):
     assert body["footholds"][-1][0] >= 3.0 - 1e-9  # the goal test's tolerance
 
 
-def test_plan_builds_its_library_from_the_scenario_and_executes_it(tmp_path):
-    out = cli("plan", "--scenario", BLOCKS, "--execute", "--format", "csv",
-              "-o", tmp_path / "plan.csv")
+def test_plan_builds_its_library_from_a_request_and_executes_it(tmp_path):
+    out = cli("plan", "--scenario", BLOCKS, "--build-library", SCENARIOS /
+              "blocks_library.json", "--execute", "-o", tmp_path / "run.json")
     assert out.returncode == 0, out.stderr
-    assert "executed success" in out.stderr
-    table = np.loadtxt(tmp_path / "plan.csv", delimiter=",", skiprows=1, ndmin=2)
+    assert "gait-explorer plan --execute: success — " in out.stderr
+    body = json.loads((tmp_path / "run.json").read_text())
+    # The API's ExecutionResult: the walk reached the goal (1e-9: the goal test's tolerance,
+    # footholds are sums of step lengths), every step simulated.
+    assert body["ok"] and body["footholds"][-1][0] >= 3.0 - 1e-9
+    assert [st["index"] for st in body["steps"]] == list(range(len(body["steps"])))
+    csv = cli("plan", "--scenario", BLOCKS, "--build-library", SCENARIOS /
+              "blocks_library.json", "--format", "csv", "-o", tmp_path / "plan.csv")
+    assert csv.returncode == 0, csv.stderr
     header = (tmp_path / "plan.csv").read_text().splitlines()[0].split(",")
-    assert header[:4] == ["step", "primitive", "shape", "foothold_x"]
-    # 1e-9: the goal test's tolerance (footholds are sums of step lengths)
-    assert table.shape[0] >= 1 and table[-1, header.index("foothold_x")] >= 3.0 - 1e-9
+    table = np.loadtxt(tmp_path / "plan.csv", delimiter=",", skiprows=1, ndmin=2)
+    assert header[:2] == ["step", "primitive"]
+    assert table[-1, header.index("foothold_x")] >= 3.0 - 1e-9
     np.testing.assert_array_equal(table[:, 0], np.arange(table.shape[0]))
 
 

@@ -7,7 +7,6 @@ from typing import Annotated, Any
 from fastapi import APIRouter, Body, Response
 
 from server.api.errors import core_input, error_responses
-from server.api.schemas.common import build_model
 from server.api.schemas.limit_cycle import LimitCycleRequest, LimitCycleResult
 from server.services import ServicesDep
 from server.state.results import new_id
@@ -23,13 +22,9 @@ EXAMPLES = {
 
 
 def limit_cycle_args(body: LimitCycleRequest, result_id: str) -> tuple[Any, ...]:
+    """The arguments of :func:`server.compute.tasks.walks.run_limit_cycle` from a request."""
     with core_input():
-        model = build_model(body.model)
-        q, dq = body.guess.seed()
-        terrain = body.terrain.build()
-        controller = body.controller.build(model)
-    options = {"tol": body.tol, "max_iterations": body.max_iterations}
-    return model, q, dq, terrain, controller, options, result_id
+        return body.task_args(result_id)
 
 
 @router.post("/limit-cycle", response_model=LimitCycleResult,

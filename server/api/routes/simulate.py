@@ -7,9 +7,7 @@ from typing import Annotated, Any
 from fastapi import APIRouter, Body, Response
 
 from server.api.errors import core_input, error_responses
-from server.api.schemas.common import build_model
 from server.api.schemas.simulate import SimulateRequest, SimulateResult
-from server.compute.recipes import OnConstraintStart, VHCFactory
 from server.services import ServicesDep
 from server.state.results import new_id
 
@@ -46,19 +44,7 @@ EXAMPLES = {
 def simulation_args(body: SimulateRequest, result_id: str) -> tuple[Any, ...]:
     """The arguments of :func:`server.compute.tasks.walks.run_simulation` from a request."""
     with core_input():
-        model = build_model(body.model)
-        terrain = body.terrain.build()
-        controller = body.controller.build(model)
-        options = body.core_options()
-        if body.start is not None:
-            assert isinstance(controller, VHCFactory)  # the request's validator checked
-            start: Any = OnConstraintStart(controller.constraint_for(0),
-                                           controller.constraint_for(1), body.start.z0)
-        else:
-            assert body.state is not None
-            start = body.state.seed()
-    request = body.model_dump(mode="json", exclude_unset=True)
-    return model, start, terrain, controller, options, request, result_id
+        return body.task_args(result_id)
 
 
 @router.post("/simulate", response_model=SimulateResult,

@@ -2,13 +2,21 @@
 
 from __future__ import annotations
 
-from typing import Literal
+from typing import Any, Literal
 
 from pydantic import BaseModel, Field
 
 from gaitcore import CycleStatus
-from server.api.schemas.common import ModelParameters, ModelSpec, Pair, Request, State
+from server.api.schemas.common import (
+    ModelParameters,
+    ModelSpec,
+    Pair,
+    Request,
+    State,
+    build_model,
+)
 from server.api.schemas.controller import ControllerSpec, PassiveController
+from server.api.schemas.simulate import GuardRuleSpec
 from server.api.schemas.terrain import PeriodicTerrain, SlopeTerrain
 
 #: Newton iterations one synchronous request may ask for; more run as a job.
@@ -28,6 +36,20 @@ class LimitCycleRequest(Request):
     controller: ControllerSpec = Field(default_factory=lambda: PassiveController(kind="passive"))
     tol: float = Field(1e-10, ge=1e-13, le=1e-2, description="on |P(z) − z|")
     max_iterations: int = Field(30, ge=1, le=SYNC_MAX_ITERATIONS)
+    rule: GuardRuleSpec = Field(default_factory=GuardRuleSpec)
+    rtol: float = Field(1e-12, ge=1e-13, le=1e-3, description="integrator relative tolerance")
+    atol: float = Field(1e-13, ge=1e-14, le=1e-3, description="integrator absolute tolerance")
+
+    def task_args(self, result_id: str) -> tuple[Any, ...]:
+        """The arguments of :func:`server.compute.tasks.walks.run_limit_cycle`, the same for
+        the HTTP routes and the command line (gaitcore's ValueError for bad input)."""
+        model = build_model(self.model)
+        q, dq = self.guess.seed()
+        terrain = self.terrain.build()
+        controller = self.controller.build(model)
+        options = {"tol": self.tol, "max_iterations": self.max_iterations,
+                   "rule": self.rule.build(), "rtol": self.rtol, "atol": self.atol}
+        return model, q, dq, terrain, controller, options, result_id
 
 
 class LimitCycleResult(BaseModel):

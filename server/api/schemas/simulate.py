@@ -9,7 +9,15 @@ from pydantic import BaseModel, Field, model_validator
 
 from gaitcore import GuardRule, WalkStatus
 from gaitcore.hybrid.simulate import MAX_TIME
-from server.api.schemas.common import Coordinate, ModelParameters, ModelSpec, Pair, Request, State
+from server.api.schemas.common import (
+    Coordinate,
+    ModelParameters,
+    ModelSpec,
+    Pair,
+    Request,
+    State,
+    build_model,
+)
 from server.api.schemas.controller import ControllerSpec, PassiveController
 from server.api.schemas.terrain import FlatTerrain, TerrainSpec
 
@@ -97,6 +105,25 @@ class SimulateRequest(Request):
                     f"use sample_dt ≥ {t_max / MAX_SAMPLES:.4g} s, a smaller t_max, or null")
             self.sample_dt = t_max / MAX_SAMPLES
         return self
+
+    def task_args(self, result_id: str) -> tuple[Any, ...]:
+        """The arguments of :func:`server.compute.tasks.walks.run_simulation`, the same for
+        the HTTP routes and the command line. Raises gaitcore's ValueError for input only
+        it can judge (the routes turn it into a 422)."""
+        from server.compute.recipes import OnConstraintStart, VHCFactory
+
+        model = build_model(self.model)
+        terrain = self.terrain.build()
+        controller = self.controller.build(model)
+        if self.start is not None:
+            assert isinstance(controller, VHCFactory)  # _one_start checked
+            start: Any = OnConstraintStart(controller.constraint_for(0),
+                                           controller.constraint_for(1), self.start.z0)
+        else:
+            assert self.state is not None
+            start = self.state.seed()
+        request = self.model_dump(mode="json", exclude_unset=True)
+        return model, start, terrain, controller, self.core_options(), request, result_id
 
     def core_options(self) -> dict[str, Any]:
         """Keyword arguments of gaitcore.hybrid.simulate besides model, state and controller."""
