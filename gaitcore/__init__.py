@@ -78,6 +78,7 @@ from gaitcore.vhc.zero_dynamics import (
     SingularConstraintError,
     ZeroDynamics,
     admissible_interval,
+    feasible_band,
     zero_dynamics,
 )
 
@@ -173,6 +174,7 @@ __all__ = [
     "doubling_from_eigenvalues",
     "execute",
     "expand_grid",
+    "feasible_band",
     "feet_configuration",
     "find_limit_cycle",
     "fixed_point",

@@ -233,11 +233,15 @@ class ZeroDynamics:
     def reaction(self, z: float | np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Stance-foot reaction ``(F_n, F_t)`` [N] along the terrain normal and the forward
         tangent; ``z`` as in :meth:`energy`."""
-        fz, f0 = self._normal_tangent()
+        fz, f0 = self.resolved_forces()
         z = np.asarray(z, dtype=float)
         return fz[0] * z + f0[0], fz[1] * z + f0[1]
 
-    def _normal_tangent(self) -> tuple[np.ndarray, np.ndarray]:
+    def resolved_forces(self) -> tuple[np.ndarray, np.ndarray]:
+        """The reaction's coefficients in the terrain's frame, ``(F_Z, F_0)``, each of shape
+        ``(2, N)``: row 0 the normal force ``F_n = F_Z[0] Z + F_0[0]``, row 1 the forward
+        tangential force ``F_t = F_Z[1] Z + F_0[1]`` [N] (tangent ``(n_y, −n_x)``, along the
+        ground in the walking direction; docs/theory.md §9)."""
         n = self.normal
         frame = np.array([n, [n[1], -n[0]]])  # rows: normal, forward tangent
         return frame @ self.force_z.T, frame @ self.force_0.T
@@ -376,30 +380,60 @@ def admissible_interval(zd: ZeroDynamics, *, positive_speed: bool = True,
         mu: friction coefficient, ``|F_t| ≤ μ F_n`` [–], ≥ 0, or None.
     """
     gam, psi = zd.Gamma, zd.Psi
-    fz, f0 = zd._normal_tangent()
-    rows: list[tuple[Limit, np.ndarray, np.ndarray]] = []  # a + b Z0 ≤ 0 for each θ
+    rows = [(limit, q_0 + q_z * psi, q_z * gam)  # a + b Z0 ≤ 0 for each θ
+            for limit, q_z, q_0 in limit_rows(zd, positive_speed=positive_speed, u_max=u_max,
+                                              min_normal_force=min_normal_force, mu=mu)]
+    return _intersect(zd.theta, rows)
 
-    def add(limit: Limit, q_z: np.ndarray, q_0: np.ndarray) -> None:
-        rows.append((limit, q_0 + q_z * psi, q_z * gam))
 
+def limit_rows(zd: ZeroDynamics, *, positive_speed: bool = True, u_max: float | None = None,
+               min_normal_force: float | None = None, mu: float | None = None
+               ) -> list[tuple[Limit, np.ndarray, np.ndarray]]:
+    """Every chosen limit as ``Q_Z Z + Q_0 ≤ 0`` at each θ of the grid: ``(limit, Q_Z, Q_0)``
+    (docs/theory.md §9.1); the arguments as in :func:`admissible_interval`."""
+    fz, f0 = zd.resolved_forces()
+    ones = np.ones_like(zd.theta)
+    rows: list[tuple[Limit, np.ndarray, np.ndarray]] = []
     if positive_speed:
-        add(Limit.POSITIVE_SPEED, -np.ones_like(gam), np.zeros_like(gam))
+        rows.append((Limit.POSITIVE_SPEED, -ones, 0.0 * ones))
     if u_max is not None:
         u_max = _positive("u_max", u_max)
-        add(Limit.TORQUE, zd.torque_z, zd.torque_0 - u_max)
-        add(Limit.TORQUE, -zd.torque_z, -zd.torque_0 - u_max)
+        rows.append((Limit.TORQUE, zd.torque_z, zd.torque_0 - u_max))
+        rows.append((Limit.TORQUE, -zd.torque_z, -zd.torque_0 - u_max))
     if min_normal_force is not None:
         fmin = float(min_normal_force)
         if not math.isfinite(fmin):
             raise ValueError(f"min_normal_force must be finite, got {min_normal_force!r}")
-        add(Limit.NORMAL_FORCE, -fz[0], fmin - f0[0])
+        rows.append((Limit.NORMAL_FORCE, -fz[0], fmin - f0[0]))
     if mu is not None:
         mu = float(mu)
         if not (math.isfinite(mu) and mu >= 0.0):
             raise ValueError(f"mu must be a finite number ≥ 0, got {mu!r}")
-        add(Limit.FRICTION, fz[1] - mu * fz[0], f0[1] - mu * f0[0])
-        add(Limit.FRICTION, -fz[1] - mu * fz[0], -f0[1] - mu * f0[0])
-    return _intersect(zd.theta, rows)
+        rows.append((Limit.FRICTION, fz[1] - mu * fz[0], f0[1] - mu * f0[0]))
+        rows.append((Limit.FRICTION, -fz[1] - mu * fz[0], -f0[1] - mu * f0[0]))
+    return rows
+
+
+def feasible_band(zd: ZeroDynamics, *, positive_speed: bool = True,
+                  u_max: float | None = None, min_normal_force: float | None = None,
+                  mu: float | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """The speeds ``Z = θ̇²`` allowed at each θ of the grid: ``z_lo(θ) ≤ Z ≤ z_hi(θ)``
+    [rad²/s²], shape ``(N,)`` each — the pointwise band of the phase portrait, where every
+    chosen limit holds (docs/theory.md §9.1). ``z_hi`` is ``inf`` where nothing bounds Z
+    from above; ``z_lo > z_hi`` where no speed is allowed. The arguments as in
+    :func:`admissible_interval`, whose entry speeds are those whose curve
+    ``Z = Γ Z0 + Ψ`` stays in this band.
+    """
+    lo = np.full_like(zd.theta, -math.inf)
+    hi = np.full_like(zd.theta, math.inf)
+    for _, q_z, q_0 in limit_rows(zd, positive_speed=positive_speed, u_max=u_max,
+                                  min_normal_force=min_normal_force, mu=mu):
+        with np.errstate(divide="ignore", invalid="ignore"):
+            bound = -q_0 / q_z
+        hi = np.where(q_z > 0.0, np.minimum(hi, bound), hi)
+        lo = np.where(q_z < 0.0, np.maximum(lo, bound), lo)
+        hi = np.where((q_z == 0.0) & (q_0 > 0.0), -math.inf, hi)
+    return lo, hi
 
 
 def _positive(name: str, value: float) -> float:
@@ -445,4 +479,4 @@ def _intersect(theta: np.ndarray, rows) -> AdmissibleInterval:
 
 __all__ = ["AdmissibleInterval", "Limit", "SingularConstraintError", "ZeroDynamics",
            "admissible_interval", "alpha_beta_gamma", "check_alpha", "cumulative_integral",
-           "gamma_psi", "zero_dynamics"]
+           "feasible_band", "gamma_psi", "limit_rows", "zero_dynamics"]

@@ -218,3 +218,44 @@ def test_a_singular_constraint_is_422_naming_theta(client):
 def test_bad_zero_dynamics_requests_are_422(client, extra, text):
     message = post(client, "/api/zero-dynamics", {"constraint": FLAT, **extra}, 422)["message"]
     assert text in message, message
+
+
+# -- what the designer draws, from gaitcore ---------------------------------------------
+def test_the_band_return_map_and_iterates_are_gaitcores(client):
+    from gaitcore import feasible_band, predict_steps, restricted_map
+
+    limits = {"u_max": 40.0, "min_normal_force": 0.0, "mu": 0.6}
+    body = post(client, "/api/zero-dynamics", {"constraint": FLAT, **limits, "num": 401,
+                                               "max_points": 401, "portrait_z0": [0.8, 1.5],
+                                               "iterate_steps": 12})
+    gait = hzd_gait("flat")
+    zd = zero_dynamics(GOSWAMI, gait.constraint, num=401)
+    delta = impact_factor(GOSWAMI, gait.constraint, gait.constraint).delta
+    lo, hi = feasible_band(zd, **limits)
+    assert body["feasible_band"]["z_lo"] == lo.tolist()
+    assert body["feasible_band"]["z_hi"] == [v if np.isfinite(v) else None for v in hi]
+    fn, ft = zd.reaction(1.0)  # the forces the band is cut from: gaitcore's frame
+    np.testing.assert_array_equal(np.add(body["normal_force_z"], body["normal_force_0"]), fn)
+    np.testing.assert_array_equal(np.add(body["tangential_force_z"],
+                                         body["tangential_force_0"]), ft)
+    rmap = body["return_map"]
+    assert rmap["z_next"] == restricted_map(rmap["z"], delta, zd.Gamma_f, zd.Psi_f).tolist()
+    z_star = body["fixed_point"]["z_star"]
+    assert z_star in rmap["z"]  # the default graph passes through Z* ...
+    i = rmap["z"].index(z_star)
+    assert abs(rmap["z_next"][i] - z_star) <= 1e-12 * z_star  # ... a fixed point (rounding)
+    for z0, it in zip([0.8, 1.5], body["step_iterates"], strict=True):
+        ref = predict_steps([(zd, delta)] * 12, z0)
+        assert it["z0"] == z0 and it["z_plus"] == ref.z_plus.tolist()
+        assert it["completed"] == 12
+        # A stable gait (δ²Γ < 1): the iterates contract towards Z* by the multiplier.
+        m = body["fixed_point"]["multiplier"]
+        np.testing.assert_allclose(it["z_plus"][-1] - z_star, m**12 * (z0 - z_star),
+                                   rtol=1e-9, atol=1e-12)
+
+
+def test_a_return_map_on_asked_speeds(client):
+    body = post(client, "/api/zero-dynamics", {"constraint": FLAT, "return_map_z": [2.0, 0.5],
+                                               "iterate_steps": 0, "portrait_z0": [1.0]})
+    assert body["return_map"]["z"] == [0.5, 2.0]
+    assert body["step_iterates"][0]["z_plus"] == [1.0]

@@ -36,7 +36,7 @@ def analyse_args(body: ZeroDynamicsRequest) -> tuple[Any, ...]:
         after = constraint if body.next_constraint is None else body.next_constraint.build(model)
     limits = {"u_max": body.u_max, "min_normal_force": body.min_normal_force, "mu": body.mu}
     return (model, constraint, after, body.unit_normal(), limits, body.num, body.max_points,
-            body.step_time_z0, body.portrait_z0)
+            body.step_time_z0, body.portrait_z0, body.iterate_steps, body.return_map_z)
 
 
 @router.post("/zero-dynamics", response_model=ZeroDynamicsResult,
@@ -48,8 +48,10 @@ def analyse_args(body: ZeroDynamicsRequest) -> tuple[Any, ...]:
                          "stance-foot forces as coefficients affine in Z; the admissible "
                          "entry speeds under the limits given; the impact factor δ to "
                          "`next_constraint` (default: the same, periodic) and its invariance "
-                         "defect; the restricted fixed point; step times and phase-portrait "
-                         "curves for the entry speeds asked. A constraint on which α "
+                         "defect; the restricted fixed point; step times, phase-portrait "
+                         "curves and step-to-step iterates for the entry speeds asked; the "
+                         "pointwise feasible band of the portrait and the restricted "
+                         "return map. A constraint on which α "
                          "vanishes is a 422 naming θ.")
 async def analyse(body: Annotated[ZeroDynamicsRequest, Body(openapi_examples=EXAMPLES)],
                   services: ServicesDep) -> Response:

@@ -11,6 +11,7 @@ from __future__ import annotations
 from functools import lru_cache
 from typing import Annotated, Literal
 
+import numpy as np
 from pydantic import BaseModel, Field, model_validator
 
 from gaitcore import (
@@ -210,3 +211,15 @@ class EvaluateResult(BaseModel):
                                          "foot [m]")
     gait: GaitInfo | None = Field(default=None, description="for a named gait: what it was "
                                   "designed for (its ground slope and step length)")
+
+    @classmethod
+    def from_core(cls, constraint: Constraint, theta: np.ndarray, q: np.ndarray,
+                  points: dict[str, np.ndarray]) -> EvaluateResult:
+        """The constraint sampled at ``theta`` (``q = Φ(θ)``, ``points`` the walker's
+        points there), built without validating it again."""
+        return cls.model_construct(
+            constraint=ResolvedConstraint.model_construct(**constraint_dict(constraint)),
+            theta=theta.tolist(), phi=q[:, 1].tolist(), dphi=constraint.dphi(theta).tolist(),
+            ddphi=constraint.ddphi(theta).tolist(),
+            swing_foot=list(map(tuple, points["swing_foot"].tolist())),
+            hip=list(map(tuple, points["hip"].tolist())), gait=None)

@@ -9,19 +9,38 @@ fixed point) is ``null``.
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
+from dataclasses import dataclass
 from typing import Annotated, Literal
 
 import numpy as np
 from pydantic import BaseModel, Field, model_validator
 
-from gaitcore import GaitStatus, Limit, Slope
+from gaitcore import (
+    AdmissibleInterval,
+    Constraint,
+    GaitStatus,
+    ImpactFactor,
+    Limit,
+    RestrictedFixedPoint,
+    Slope,
+    StepPrediction,
+    ZeroDynamics,
+)
 from server.api.schemas.common import ModelSpec, Request, fixed
-from server.api.schemas.constraint import MAX_GRID, ConstraintSpec, ResolvedConstraint
+from server.api.schemas.constraint import (
+    MAX_GRID,
+    ConstraintSpec,
+    ResolvedConstraint,
+    constraint_dict,
+)
 
 #: Most points of each array in a response (the grid itself may be finer).
 MAX_POINTS = 2001
 #: Most entry speeds for step times, and for phase-portrait curves.
 MAX_SPEEDS, MAX_CURVES = 64, 32
+#: Steps iterated from each portrait speed by default and at most; most return-map points.
+DEFAULT_ITERATES, MAX_ITERATES, MAX_MAP_POINTS = 10, 100, 1001
 
 EntrySpeed = Annotated[float, Field(ge=0.0, le=1e4, description="Z0 = θ̇0² [rad²/s²]")]
 
@@ -49,7 +68,15 @@ class ZeroDynamicsRequest(Request):
     step_time_z0: Annotated[list[EntrySpeed], Field(max_length=MAX_SPEEDS)] = Field(
         default_factory=list, description="entry speeds Z0 whose step time T(Z0) to report")
     portrait_z0: Annotated[list[EntrySpeed], Field(max_length=MAX_CURVES)] = Field(
-        default_factory=list, description="entry speeds Z0 whose curve Z(θ; Z0) to report")
+        default_factory=list, description="entry speeds Z0 whose curve Z(θ; Z0) to report, "
+                                          "and whose step-to-step iterates Z⁺ₖ")
+    iterate_steps: int = Field(DEFAULT_ITERATES, ge=0, le=MAX_ITERATES,
+                               description="steps of the restricted map iterated from each "
+                                           "portrait_z0 (step_iterates)")
+    return_map_z: Annotated[list[EntrySpeed], Field(max_length=MAX_MAP_POINTS)] | None = Field(
+        None, description="post-impact speeds Z⁺ at which to evaluate the restricted map "
+                          "(return_map); default: 61 points from 0 to 1.6 × the largest of "
+                          "z_lo, z_hi, Z* and 0.1, and Z* itself")
 
     @model_validator(mode="after")
     def _one_ground(self) -> ZeroDynamicsRequest:
@@ -126,6 +153,66 @@ class PortraitCurve(BaseModel):
     completes: bool = Field(description="Z > 0 on the whole step (the walker gets over)")
 
 
+class FeasibleBand(BaseModel):
+    """The speeds allowed at each θ of `theta` under the request's limits (docs/theory.md
+    §9.3, gaitcore.feasible_band): ``z_lo ≤ Z ≤ z_hi``; the portrait's shading."""
+
+    z_lo: Numbers = Field(description="[rad²/s²]; 0 where only Z > 0 binds")
+    z_hi: Numbers = Field(description="[rad²/s²]; null where nothing bounds Z above "
+                                      "(or, with z_lo > z_hi, where no Z is allowed)")
+
+
+class ReturnMap(BaseModel):
+    """The restricted map ``Z⁺ₖ₊₁ = δ² (Γ_f Z⁺ₖ + Ψ_f)`` (docs/theory.md §10.3,
+    gaitcore.restricted_map) at the points ``z``."""
+
+    z: list[float] = Field(description="Z⁺ₖ [rad²/s²], increasing")
+    z_next: Numbers = Field(description="Z⁺ₖ₊₁ [rad²/s²]")
+
+
+class StepIterates(BaseModel):
+    """The restricted map iterated from one entry speed (gaitcore.predict_steps)."""
+
+    z0: float
+    z_plus: Numbers = Field(description="Z⁺ₖ, k = 0 … completed [rad²/s²] (null past the "
+                                        "largest double)")
+    z_minus: Numbers = Field(description="Z just before each impact [rad²/s²]")
+    completed: int = Field(description="steps completed before the walker stalled")
+    message: str = Field(description="empty, or why the iteration stopped")
+
+
+@dataclass(frozen=True, eq=False)
+class ZeroDynamicsAnalysis:
+    """What gaitcore computed for one request (:mod:`server.compute.tasks.constraints`),
+    the input of :meth:`ZeroDynamicsResult.from_core`. ``grid``: the indices of the full
+    grid kept in the response; ``portrait``: ``Z(θ; Z0)`` on the full grid, one row per
+    ``portrait_z0``; ``band``: :func:`gaitcore.feasible_band`; ``return_map``: ``(z,
+    z_next)``."""
+
+    zd: ZeroDynamics
+    after: Constraint
+    factor: ImpactFactor
+    interval: AdmissibleInterval
+    fixed_point: RestrictedFixedPoint
+    grid: np.ndarray
+    step_time_z0: Sequence[float]
+    step_times: np.ndarray
+    portrait_z0: Sequence[float]
+    portrait: np.ndarray
+    band: tuple[np.ndarray, np.ndarray]
+    return_map: tuple[np.ndarray, np.ndarray]
+    iterates: Sequence[StepPrediction]
+
+
+def _finite(x: float) -> float | None:
+    return float(x) if math.isfinite(x) else None
+
+
+def _resolved(c: Constraint) -> ResolvedConstraint:
+    return ResolvedConstraint.model_construct(**constraint_dict(c))
+
+
+
 class ZeroDynamicsResult(BaseModel):
     """``α θ̈ + β θ̇² + γ = 0`` (docs/theory.md §8.1), ``Z(θ) = Γ Z0 + Ψ`` (3.3) and what follows.
 
@@ -164,3 +251,51 @@ class ZeroDynamicsResult(BaseModel):
     fixed_point: FixedPointOut
     step_times: list[StepTime]
     portrait: list[PortraitCurve]
+    feasible_band: FeasibleBand
+    return_map: ReturnMap
+    step_iterates: list[StepIterates] = Field(description="one per portrait_z0")
+
+    @classmethod
+    def from_core(cls, a: ZeroDynamicsAnalysis) -> ZeroDynamicsResult:
+        """The response of one analysis, built without validating it again (gaitcore made
+        it; the request was validated at the boundary)."""
+        zd, k, iv, fp, factor = a.zd, a.grid, a.interval, a.fixed_point, a.factor
+        fz, f0 = zd.resolved_forces()
+        arrays = {"alpha": zd.alpha, "beta": zd.beta, "gamma": zd.gamma, "Gamma": zd.Gamma,
+                  "Psi": zd.Psi, "kinetic": zd.kinetic, "potential": zd.potential,
+                  "torque_z": zd.torque_z, "torque_0": zd.torque_0, "normal_force_z": fz[0],
+                  "normal_force_0": f0[0], "tangential_force_z": fz[1], "tangential_force_0": f0[1]}
+        return cls.model_construct(
+            constraint=_resolved(zd.constraint), next_constraint=_resolved(a.after),
+            normal=tuple(zd.normal.tolist()), num=int(zd.theta.size), theta=zd.theta[k].tolist(),
+            **{name: v[k].tolist() for name, v in arrays.items()},
+            Gamma_f=_finite(zd.Gamma_f), Psi_f=_finite(zd.Psi_f),
+            min_entry_speed=_finite(zd.min_entry_speed),
+            admissible=Admissible.model_construct(
+                z_lo=iv.z_lo, z_hi=iv.z_hi, lower_limit=iv.lower_limit.value,
+                upper_limit=iv.upper_limit.value, theta_lo=iv.theta_lo, theta_hi=iv.theta_hi,
+                feasible=bool(iv.feasible), message=iv.message),
+            impact=ImpactOut.model_construct(
+                delta=float(factor.delta), invariance_defect=float(factor.invariance_defect),
+                defect=tuple(factor.defect.tolist()),
+                post_velocity=tuple(factor.post_velocity.tolist()),
+                slope_required=float(factor.slope_required),
+                configuration_gap=float(factor.configuration_gap)),
+            fixed_point=FixedPointOut.model_construct(
+                status=fp.status.value, message=fp.message, z_star=fp.z_star,
+                theta_dot_plus=fp.theta_dot_plus, theta_dot_minus=fp.theta_dot_minus,
+                multiplier=fp.multiplier, period=fp.period),
+            step_times=[StepTime.model_construct(z0=float(z0), T=float(t))
+                        for z0, t in zip(a.step_time_z0, a.step_times, strict=True)],
+            portrait=[PortraitCurve.model_construct(z0=float(z0), Z=a.portrait[i, k].tolist(),
+                                                    completes=bool(np.all(a.portrait[i] > 0.0)))
+                      for i, z0 in enumerate(a.portrait_z0)],
+            feasible_band=FeasibleBand.model_construct(z_lo=a.band[0][k].tolist(),
+                                                       z_hi=a.band[1][k].tolist()),
+            return_map=ReturnMap.model_construct(z=a.return_map[0].tolist(),
+                                                 z_next=a.return_map[1].tolist()),
+            step_iterates=[StepIterates.model_construct(
+                z0=float(z0), z_plus=p.z_plus.tolist(), z_minus=p.z_minus.tolist(),
+                completed=int(p.completed), message=p.message)
+                for z0, p in zip(a.portrait_z0, a.iterates, strict=True)])
+

@@ -20,11 +20,11 @@ from typing import Any
 import numpy as np
 
 import gaitcore
-from gaitcore import CompassGait, Constraint, Flat, Terrain, find_limit_cycle, hzd_gait, simulate
+from gaitcore import CompassGait, Flat, Terrain, find_limit_cycle, hzd_gait, simulate
 from server.api.convert import Output, limit_cycle_output, simulation_output, terrain_output
-from server.api.convert_constraints import analyse_zero_dynamics, evaluate_constraint
 from server.compute.progress import PROGRESS_INTERVAL, Progress
 from server.compute.tasks.analysis import TASKS as ANALYSIS_TASKS
+from server.compute.tasks.constraints import run_constraint_evaluation, run_zero_dynamics
 from server.compute.tasks.planning import TASKS as PLANNING_TASKS
 
 #: Periods walked from a limit cycle's fixed point so the 3D view can show it.
@@ -102,17 +102,6 @@ def run_terrain(terrain: Terrain, x_min: float | None, x_max: float | None, samp
     return terrain_output(terrain, x_min, x_max, samples, result_id)
 
 
-def run_constraint_evaluation(model: CompassGait, constraint: Constraint,
-                              theta_start: float | None, theta_end: float | None, num: int,
-                              progress: Progress | None = None) -> bytes:
-    return evaluate_constraint(model, constraint, theta_start, theta_end, num)
-
-
-def run_zero_dynamics(*args: Any, progress: Progress | None = None) -> bytes:
-    """:func:`server.api.convert_constraints.analyse_zero_dynamics` (same arguments)."""
-    return analyse_zero_dynamics(*args)
-
-
 def warm_up(progress: Progress | None = None) -> str:
     """Import and run the hot paths once, so a worker's first request is not slow."""
     gaitcore.warm_up()
@@ -120,8 +109,8 @@ def warm_up(progress: Progress | None = None) -> str:
     simulate(model, np.array([1.8, -3.6]), np.array([0.4, -2.4]), terrain=Flat(), steps=1,
              sample_dt=0.05)
     gait = hzd_gait("flat").constraint
-    analyse_zero_dynamics(model, gait, gait, np.array([0.0, 1.0]), {"u_max": 50.0}, 101, 101,
-                          [1.0], [1.0])
+    run_zero_dynamics(model, gait, gait, np.array([0.0, 1.0]), {"u_max": 50.0}, 101, 101,
+                      [1.0], [1.0])
     return "ready"
 
 
