@@ -9,7 +9,7 @@ become 422s naming the constraint.
 from __future__ import annotations
 
 from functools import lru_cache
-from typing import Annotated, Literal
+from typing import Annotated, Any, Literal
 
 import numpy as np
 from pydantic import BaseModel, Field, model_validator
@@ -217,8 +217,9 @@ class EvaluateResult(BaseModel):
                   points: dict[str, np.ndarray]) -> EvaluateResult:
         """The constraint sampled at ``theta`` (``q = Φ(θ)``, ``points`` the walker's
         points there), built without validating it again."""
+        spec: dict[str, Any] = constraint_dict(constraint)
         return cls.model_construct(
-            constraint=ResolvedConstraint.model_construct(**constraint_dict(constraint)),
+            constraint=ResolvedConstraint.model_construct(**spec),
             theta=theta.tolist(), phi=q[:, 1].tolist(), dphi=constraint.dphi(theta).tolist(),
             ddphi=constraint.ddphi(theta).tolist(),
             swing_foot=list(map(tuple, points["swing_foot"].tolist())),

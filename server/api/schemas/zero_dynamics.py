@@ -11,7 +11,7 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import Annotated, Literal
+from typing import Annotated, Any, Literal
 
 import numpy as np
 from pydantic import BaseModel, Field, model_validator
@@ -209,7 +209,8 @@ def _finite(x: float) -> float | None:
 
 
 def _resolved(c: Constraint) -> ResolvedConstraint:
-    return ResolvedConstraint.model_construct(**constraint_dict(c))
+    spec: dict[str, Any] = constraint_dict(c)
+    return ResolvedConstraint.model_construct(**spec)
 
 
 

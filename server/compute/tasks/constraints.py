@@ -43,7 +43,7 @@ def run_constraint_evaluation(model: CompassGait, constraint: Constraint,
                          "(the constraint's own range is the default of the one not given)")
     theta = np.linspace(a, b, num)
     q = constraint.configuration(theta)
-    return _json(EvaluateResult.from_core(constraint, theta, q, model.points(q, (0.0, 0.0))))
+    return _json(EvaluateResult.from_core(constraint, theta, q, model.points(q, np.zeros(2))))
 
 
 def response_grid(num: int, max_points: int) -> np.ndarray:
@@ -81,7 +81,8 @@ def run_zero_dynamics(model: CompassGait, constraint: Constraint, after: Constra
     """
     zd = zero_dynamics(model, constraint, num=num, normal=normal)
     factor = impact_factor(model, constraint, after)
-    interval = admissible_interval(zd, **limits)
+    u_max, fmin, mu = limits["u_max"], limits["min_normal_force"], limits["mu"]
+    interval = admissible_interval(zd, u_max=u_max, min_normal_force=fmin, mu=mu)
     fp = fixed_point(zd, factor)
     z_map = (default_return_map_z(interval.z_lo, interval.z_hi, fp.z_star)
              if return_map_z is None else np.sort(np.asarray(return_map_z, dtype=float)))
@@ -95,7 +96,7 @@ def run_zero_dynamics(model: CompassGait, constraint: Constraint, after: Constra
             portrait_z0=portrait_z0,
             portrait=zd.speed_squared(np.asarray(portrait_z0, dtype=float)).reshape(
                 len(portrait_z0), zd.theta.size),
-            band=feasible_band(zd, **limits),
+            band=feasible_band(zd, u_max=u_max, min_normal_force=fmin, mu=mu),
             return_map=(z_map, restricted_map(z_map, factor.delta, zd.Gamma_f, zd.Psi_f)),
             iterates=[_iterates(steps, z0) for z0 in portrait_z0])
         return _json(ZeroDynamicsResult.from_core(analysis))
