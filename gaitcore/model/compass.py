@@ -13,7 +13,9 @@ broadcasts over the leading axes, so a grid of configurations costs one call.
 from __future__ import annotations
 
 import math
-from dataclasses import asdict, dataclass
+from collections.abc import Mapping
+from dataclasses import asdict, dataclass, field, fields
+from typing import Any
 
 import numpy as np
 
@@ -21,9 +23,24 @@ import numpy as np
 B = np.array([0.0, 1.0])
 
 
-def _finite_positive(name: str, value: float) -> None:
-    if not math.isfinite(value) or value <= 0.0:
-        raise ValueError(f"{name} must be a finite number > 0, got {value!r}")
+#: Least ``min over q2 of det M / (M11 M22)`` accepted: below it M⁻¹ is numerically
+#: meaningless (the stance leg has almost no inertia about its foot).
+MIN_MASS_CONDITIONING = 1e-8
+
+
+def _parameter(default: float, doc: str, unit: str, **bound: float | str) -> Any:
+    """A parameter field whose metadata carries its meaning, unit and bound (``gt``/``ge``
+    a number; ``lt`` the name of another field), which :meth:`CompassGait.__post_init__`
+    checks and the layers above read (one fact, one place)."""
+    return field(default=default, metadata={"doc": doc, "unit": unit, **bound})
+
+
+def _check_bound(name: str, value: float, bound: Mapping[str, Any]) -> None:
+    """``value`` finite and within the numeric bound of its field's metadata."""
+    if "gt" in bound and not (math.isfinite(value) and value > bound["gt"]):
+        raise ValueError(f"{name} must be a finite number > {bound['gt']:g}, got {value!r}")
+    if "ge" in bound and not (math.isfinite(value) and value >= bound["ge"]):
+        raise ValueError(f"{name} must be a finite number ≥ {bound['ge']:g}, got {value!r}")
 
 
 @dataclass(frozen=True)
@@ -38,33 +55,49 @@ class CompassGait:
         leg_inertia: inertia ``I_c`` of a leg about its own centre of mass [kg·m²], ≥ 0.
         hip_mass: point mass ``m_H`` at the hip [kg], ≥ 0.
         gravity: gravitational acceleration ``g`` [m/s²], > 0.
+
+    The bounds are in each field's metadata (``dataclasses.fields``); the mass matrix must
+    also be well conditioned (:data:`MIN_MASS_CONDITIONING`).
     """
 
-    leg_mass: float = 5.0
-    leg_length: float = 1.0
-    leg_com_from_foot: float = 0.5
-    leg_inertia: float = 5.0 / 12.0
-    hip_mass: float = 0.0
-    gravity: float = 9.81
+    leg_mass: float = _parameter(5.0, "mass of each leg", "kg", gt=0.0)
+    leg_length: float = _parameter(1.0, "leg length", "m", gt=0.0)
+    leg_com_from_foot: float = _parameter(0.5, "foot to leg centre of mass", "m", gt=0.0,
+                                          lt="leg_length")
+    leg_inertia: float = _parameter(5.0 / 12.0, "leg inertia about its centre of mass",
+                                    "kg·m²", ge=0.0)
+    hip_mass: float = _parameter(0.0, "point mass at the hip", "kg", ge=0.0)
+    gravity: float = _parameter(9.81, "gravitational acceleration", "m/s²", gt=0.0)
 
     def __post_init__(self) -> None:
-        for name in ("leg_mass", "leg_length", "leg_com_from_foot", "leg_inertia",
-                     "hip_mass", "gravity"):
-            value = getattr(self, name)
+        for f in fields(self):
+            value = getattr(self, f.name)
             if isinstance(value, bool) or not isinstance(value, (int, float, np.floating)):
-                raise ValueError(f"{name} must be a number, got {value!r}")
-            object.__setattr__(self, name, float(value))
-        _finite_positive("leg_mass", self.leg_mass)
-        _finite_positive("leg_length", self.leg_length)
-        _finite_positive("gravity", self.gravity)
-        if not (0.0 < self.leg_com_from_foot < self.leg_length):
+                raise ValueError(f"{f.name} must be a number, got {value!r}")
+            object.__setattr__(self, f.name, float(value))
+        for f in fields(self):
+            _check_bound(f.name, getattr(self, f.name), f.metadata)
+        if not self.leg_com_from_foot < self.leg_length:
             raise ValueError(
                 "leg_com_from_foot must lie in (0, leg_length) = "
                 f"(0, {self.leg_length}), got {self.leg_com_from_foot!r}")
-        for name in ("leg_inertia", "hip_mass"):
-            value = getattr(self, name)
-            if not math.isfinite(value) or value < 0.0:
-                raise ValueError(f"{name} must be a finite number ≥ 0, got {value!r}")
+        if self.mass_conditioning() < MIN_MASS_CONDITIONING:
+            raise ValueError(
+                "leg_com_from_foot, leg_inertia, hip_mass: these parameters make the mass "
+                "matrix M(q) singular or nearly so with the legs together (det M / (M11 M22) "
+                f"< {MIN_MASS_CONDITIONING:g}): the stance leg has almost no inertia about its "
+                "foot; raise leg_com_from_foot, leg_inertia or hip_mass")
+
+    def mass_conditioning(self) -> float:
+        """``min over q2 of det M / (M11 M22)`` [–], in [0, 1]: 1 for a diagonal M, 0 for a
+        singular one. ``det M`` is a concave quadratic in ``cos q2`` (its ``cos² q2``
+        coefficient is ``−(m l b)²``, docs/theory.md §3.2), so the minimum is at
+        ``q2 = 0`` or ``π``."""
+        m = self.mass_matrix(np.array([[0.0, 0.0], [0.0, math.pi]]))
+        scale = m[:, 0, 0] * m[:, 1, 1]
+        with np.errstate(divide="ignore", invalid="ignore"):
+            ratio = np.where(scale > 0.0, np.linalg.det(m) / scale, 0.0)
+        return float(np.min(np.nan_to_num(ratio, nan=0.0)))
 
     # -- presets -------------------------------------------------------------------
     @classmethod

@@ -2,9 +2,9 @@
 
 from __future__ import annotations
 
-import math
+import dataclasses
 from collections.abc import Callable
-from typing import Annotated, Literal
+from typing import Annotated, Any, Literal
 
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Discriminator, Field, Tag, model_validator
@@ -30,57 +30,46 @@ def fixed(item: object, n: int) -> object:
     return Annotated[list[item], Field(min_length=n, max_length=n)]  # type: ignore[valid-type]
 
 
+#: The server's own range of each walker parameter (its upper end, and a floor that keeps
+#: requests' work and numbers finite), beside gaitcore's bound in the field's metadata.
+SERVER_RANGE: dict[str, tuple[float | None, float]] = {
+    "leg_mass": (1e-3, 1e4), "leg_length": (1e-2, 100.0), "leg_com_from_foot": (None, 100.0),
+    "leg_inertia": (None, 1e4), "hip_mass": (None, 1e5), "gravity": (1e-2, 100.0)}
+
+
+def core_field(dc: type, name: str, floor: float | None, top: float) -> Any:
+    """A pydantic ``Field`` for the dataclass ``dc``'s field ``name``: gaitcore's bound
+    (``gt``/``ge``), meaning and unit from the field's metadata, then the server's range
+    (``floor``, ``top``)."""
+    meta = next(f for f in dataclasses.fields(dc) if f.name == name).metadata
+    bounds = {k: meta[k] for k in ("gt", "ge") if k in meta}
+    if floor is not None:
+        bounds["ge"] = max(floor, bounds.get("ge", floor))
+    relation = f", < {meta['lt']}" if "lt" in meta else ""
+    return Field(le=top, description=f"{meta['doc']} [{meta['unit']}]{relation}", **bounds)
+
+
 class ModelParameters(Request):
-    """The compass gait's parameters (gaitcore.CompassGait), SI units."""
+    """The compass gait's parameters (gaitcore.CompassGait), SI units; checked by
+    gaitcore itself (its ValueError sentence names the field)."""
 
     model_config = ConfigDict(json_schema_extra={"examples": [CompassGait.goswami().to_dict()]})
 
-    leg_mass: float = Field(ge=1e-3, le=1e4, description="mass of each leg [kg]")
-    leg_length: float = Field(ge=1e-2, le=100.0, description="leg length [m]")
-    leg_com_from_foot: float = Field(gt=0, le=100.0,
-                                     description="foot to leg centre of mass [m], "
-                                                 "< leg_length")
-    leg_inertia: float = Field(ge=0, le=1e4, description="leg inertia about its COM [kg·m²]")
-    hip_mass: float = Field(ge=0, le=1e5, description="point mass at the hip [kg]")
-    gravity: float = Field(ge=1e-2, le=100.0, description="gravitational acceleration [m/s²]")
+    leg_mass: float = core_field(CompassGait, "leg_mass", *SERVER_RANGE["leg_mass"])
+    leg_length: float = core_field(CompassGait, "leg_length", *SERVER_RANGE["leg_length"])
+    leg_com_from_foot: float = core_field(CompassGait, "leg_com_from_foot",
+                                          *SERVER_RANGE["leg_com_from_foot"])
+    leg_inertia: float = core_field(CompassGait, "leg_inertia", *SERVER_RANGE["leg_inertia"])
+    hip_mass: float = core_field(CompassGait, "hip_mass", *SERVER_RANGE["hip_mass"])
+    gravity: float = core_field(CompassGait, "gravity", *SERVER_RANGE["gravity"])
 
     @model_validator(mode="after")
-    def _com_on_leg(self) -> ModelParameters:
-        if not self.leg_com_from_foot < self.leg_length:
-            raise ValueError(f"leg_com_from_foot must lie in (0, leg_length) = "
-                             f"(0, {self.leg_length}), got {self.leg_com_from_foot}")
-        if mass_matrix_conditioning(self) < MIN_CONDITIONING:
-            raise ValueError(
-                "these parameters make the mass matrix M(q) singular or nearly so with the "
-                "legs together (det M / (M11 M22) < 1e-8): the stance leg has almost no "
-                "inertia about its foot; raise leg_com_from_foot, leg_inertia or hip_mass")
+    def _gaitcore_accepts(self) -> ModelParameters:
+        self.build()  # gaitcore's ValueError: a 422 at `model.parameters`
         return self
 
     def build(self) -> CompassGait:
         return CompassGait(**self.model_dump())
-
-
-#: Least ``min det M / (M11 M22)`` accepted: below it M⁻¹ is numerically meaningless.
-MIN_CONDITIONING = 1e-8
-
-
-def mass_matrix_conditioning(p: ModelParameters) -> float:
-    """``min over q2 of det M / (M11 M22)`` for M of docs/theory.md §3.
-
-    ``det M`` is a concave quadratic in ``c = cos q2`` (its ``c²`` coefficient is
-    ``−(m l b)²``), so the minimum is at ``c = ±1``.
-    """
-    m, l, a = p.leg_mass, p.leg_length, p.leg_com_from_foot
-    b = l - a
-    i1, i2 = p.leg_inertia + m * a * a, p.leg_inertia
-    worst = math.inf
-    for c in (-1.0, 1.0):
-        m11 = i1 + i2 + p.hip_mass * l * l + m * (l * l + b * b + 2.0 * l * b * c)
-        m12 = i2 + m * (b * b + l * b * c)
-        m22 = i2 + m * b * b
-        scale = m11 * m22
-        worst = min(worst, (scale - m12 * m12) / scale if scale > 0.0 else 0.0)
-    return worst
 
 
 PRESETS: dict[str, tuple[str, Callable[[], CompassGait]]] = {

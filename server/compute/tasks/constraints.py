@@ -81,7 +81,7 @@ def run_zero_dynamics(model: CompassGait, constraint: Constraint, after: Constra
     """
     zd = zero_dynamics(model, constraint, num=num, normal=normal)
     factor = impact_factor(model, constraint, after)
-    u_max, fmin, mu = limits["u_max"], limits["min_normal_force"], limits["mu"]
+    u_max, fmin, mu = (limits.get(k) for k in ("u_max", "min_normal_force", "mu"))
     interval = admissible_interval(zd, u_max=u_max, min_normal_force=fmin, mu=mu)
     fp = fixed_point(zd, factor)
     z_map = (default_return_map_z(interval.z_lo, interval.z_hi, fp.z_star)
