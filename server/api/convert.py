@@ -109,7 +109,7 @@ def dynamics_result(model: CompassGait, q: np.ndarray, dq: np.ndarray, u: float,
         "coriolis": model.coriolis(q, dq).tolist(),
         "gravity_vector": model.gravity_vector(q).tolist(), "B": model.B.tolist(),
         "accelerations": ddq.tolist(),
-        "drake_accelerations": [float(ddq[0]), float(ddq[0] + ddq[1])],
+        "drake_accelerations": to_drake(q, ddq)[2:].tolist(),  # rates map as velocities
         "kinetic_energy": float(model.kinetic_energy(q, dq)),
         "potential_energy": float(model.potential_energy(q, stance_foot[1])),
         "energy": float(model.energy(q, dq, stance_foot[1])),
