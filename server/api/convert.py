@@ -1,4 +1,5 @@
-"""gaitcore results → response bodies (JSON bytes) and tables (CSV downloads).
+"""Stored results: a response body (JSON bytes, from the schema's ``from_core``) with its
+table (CSV downloads).
 
 Pure functions of gaitcore objects; no HTTP here. Simulations, limit cycles and terrains
 are converted inside the worker process that computed them, so the event loop only
@@ -25,7 +26,7 @@ from typing import Any
 
 import numpy as np
 
-from gaitcore import CompassGait, LimitCycle, Simulation, StepRecord, Terrain, to_drake
+from gaitcore import CompassGait, LimitCycle, Simulation, Terrain, to_drake
 from server.api.schemas.dynamics import DynamicsResult
 from server.api.schemas.limit_cycle import LimitCycleResult
 from server.api.schemas.simulate import SimulateResult
@@ -119,16 +120,6 @@ def dynamics_result(model: CompassGait, q: np.ndarray, dq: np.ndarray, u: float,
     })
 
 
-def _step(rec: StepRecord) -> dict[str, Any]:
-    return {"index": rec.index, "t_start": rec.t_start, "t_impact": rec.t_impact,
-            "duration": rec.duration, "stance_foot": rec.stance_foot.tolist(),
-            "foothold": rec.foothold.tolist(), "step_length": rec.step_length,
-            "step_dx": rec.step_dx, "step_dy": rec.step_dy,
-            **{name: getattr(rec, name).tolist() for name in (
-                "q_start", "dq_start", "q_pre", "dq_pre", "q_post", "dq_post", "impulse")},
-            "energy_lost": rec.energy_lost}
-
-
 TRAJECTORY_COLUMNS = ("t", "step", "q1", "q2", "dq1", "dq2", "torque", "energy",
                       "stance_foot_x", "stance_foot_y", "hip_x", "hip_y",
                       "swing_foot_x", "swing_foot_y",
@@ -147,18 +138,7 @@ def simulation_output(sim: Simulation, model: CompassGait, terrain: Terrain,
                       result_id: str, request: dict[str, Any] | None = None) -> Output:
     """A simulation's result; ``request`` (the request body that asked for it) is kept in
     it so that a downloaded result reproduces the run."""
-    body = SimulateResult.model_validate({
-        "request": request,
-        "result_id": result_id, "status": sim.status.value, "message": sim.message,
-        "ok": sim.ok, "model": model.to_dict(), "terrain": terrain.to_dict(),
-        "steps": [_step(r) for r in sim.steps],
-        "final": {"q": sim.q_final.tolist(), "dq": sim.dq_final.tolist(),
-                  "drake_state": to_drake(sim.q_final, sim.dq_final).tolist(),
-                  "stance_foot": sim.stance_foot_final.tolist(), "t": sim.t_final},
-        "trajectory": {"t": sim.t.tolist(), "step": sim.step.tolist(), "q": _pairs(sim.q),
-                       "dq": _pairs(sim.dq), "torque": sim.torque.tolist(),
-                       "energy": sim.energy.tolist(), "stance_foot": _pairs(sim.stance_foot)},
-    })
+    body = SimulateResult.from_core(sim, model, terrain, result_id, request)
     return Output("simulation", body.__pydantic_serializer__.to_json(body), TRAJECTORY_COLUMNS,
                   trajectory_table(sim, model), {"status": sim.status.value,
                                                  "message": sim.message,
@@ -179,17 +159,7 @@ def limit_cycle_output(cycle: LimitCycle, model: CompassGait, terrain: Terrain,
     """The cycle's JSON and eigenvalue table; ``walk`` (a few periods walked from the fixed
     point) makes it showable in the 3D view."""
     eig = np.asarray(cycle.eigenvalues, dtype=complex)
-    residual = cycle.residual if np.isfinite(cycle.residual) else None
-    body = LimitCycleResult.model_validate({
-        "result_id": result_id, "status": cycle.status.value, "message": cycle.message,
-        "converged": cycle.converged, "model": model.to_dict(), "terrain": terrain.to_dict(),
-        "q": cycle.q.tolist(), "dq": cycle.dq.tolist(),
-        "drake_state": np.asarray(cycle.drake_state).tolist(), "period": cycle.period,
-        "step_length": cycle.step_length,
-        "eigenvalues": np.column_stack([eig.real, eig.imag]).tolist() if eig.size else [],
-        "eigenvalue_moduli": np.abs(eig).tolist(), "stable": cycle.stable,
-        "iterations": cycle.iterations, "residual": residual,
-    })
+    body = LimitCycleResult.from_core(cycle, model, terrain, result_id)
     table = np.column_stack([np.arange(eig.size), eig.real, eig.imag, np.abs(eig)])
     context = None if walk is None else WalkContext(model, terrain,
                                                     samples=trajectory_table(walk, model))
@@ -217,10 +187,6 @@ def terrain_output(terrain: Terrain, x_min: float | None, x_max: float | None, s
                          "(give both x_min and x_max)")
     xs, ys = terrain.profile(lo, hi, samples)
     landable = terrain.landable(xs)
-    body = TerrainResult.model_validate({
-        "result_id": result_id, "terrain": terrain.to_dict(), "x_range": [lo, hi],
-        "risers": terrain.risers().tolist(),
-        "profile": {"x": xs.tolist(), "y": ys.tolist(), "landable": landable.tolist()},
-    })
+    body = TerrainResult.from_core(terrain, (lo, hi), xs, ys, landable, result_id)
     return Output("terrain", body.__pydantic_serializer__.to_json(body),
                   ("x", "y", "landable"), np.column_stack([xs, ys, landable]))

@@ -72,6 +72,22 @@ class ModelParameters(Request):
         return CompassGait(**self.model_dump())
 
 
+def model_out(model: CompassGait) -> ModelParameters:
+    """A walker in a response, built without validating it again."""
+    return ModelParameters.model_construct(**model.to_dict())
+
+
+def pair(a: np.ndarray) -> tuple[float, float]:
+    """Two numbers of a response (a ``Pair``)."""
+    x, y = np.asarray(a, dtype=float).tolist()
+    return (x, y)
+
+
+def pairs(a: np.ndarray) -> list[tuple[float, float]]:
+    """Rows of two numbers of a response (a ``list[Pair]``)."""
+    return list(map(tuple, np.asarray(a, dtype=float).reshape(-1, 2).tolist()))
+
+
 PRESETS: dict[str, tuple[str, Callable[[], CompassGait]]] = {
     "seed": ("Two uniform rods, no hip mass (the course notes' walker).", CompassGait.seed),
     "goswami": ("Point-mass legs and a 10 kg hip (Goswami et al. 1998, Drake).",

@@ -4,9 +4,10 @@ from __future__ import annotations
 
 from typing import Any, Literal
 
+import numpy as np
 from pydantic import BaseModel, Field
 
-from gaitcore import CycleStatus
+from gaitcore import CompassGait, CycleStatus, LimitCycle, Terrain
 from server.api.schemas.common import (
     ModelParameters,
     ModelSpec,
@@ -14,6 +15,9 @@ from server.api.schemas.common import (
     Request,
     State,
     build_model,
+    model_out,
+    pair,
+    pairs,
 )
 from server.api.schemas.controller import ControllerSpec, PassiveController
 from server.api.schemas.simulate import GuardRuleSpec
@@ -72,3 +76,23 @@ class LimitCycleResult(BaseModel):
     stable: bool
     iterations: int
     residual: float | None = Field(description="final |P(z) − z|; null if never evaluated")
+
+    @classmethod
+    def from_core(cls, cycle: LimitCycle, model: CompassGait, terrain: Terrain,
+                  result_id: str) -> LimitCycleResult:
+        """A limit cycle's response, built without validating it again."""
+        eig = np.asarray(cycle.eigenvalues, dtype=complex)
+        return cls.model_construct(
+            result_id=result_id, status=cycle.status.value, message=cycle.message,
+            converged=bool(cycle.converged), model=model_out(model), terrain=terrain.to_dict(),
+            q=pair(cycle.q), dq=pair(cycle.dq),
+            drake_state=tuple(np.asarray(cycle.drake_state, dtype=float).tolist()),
+            period=_number(cycle.period), step_length=_number(cycle.step_length),
+            eigenvalues=pairs(np.column_stack([eig.real, eig.imag])),
+            eigenvalue_moduli=np.abs(eig).tolist(), stable=bool(cycle.stable),
+            iterations=int(cycle.iterations),
+            residual=float(cycle.residual) if np.isfinite(cycle.residual) else None)
+
+
+def _number(x: float | None) -> float | None:
+    return None if x is None else float(x)

@@ -7,7 +7,15 @@ from typing import Any, Literal
 
 from pydantic import BaseModel, Field, model_validator
 
-from gaitcore import GuardRule, WalkStatus
+from gaitcore import (
+    CompassGait,
+    GuardRule,
+    Simulation,
+    StepRecord,
+    Terrain,
+    WalkStatus,
+    to_drake,
+)
 from gaitcore.hybrid.simulate import MAX_TIME
 from server.api.schemas.common import (
     Coordinate,
@@ -17,6 +25,9 @@ from server.api.schemas.common import (
     Request,
     State,
     build_model,
+    model_out,
+    pair,
+    pairs,
 )
 from server.api.schemas.controller import ControllerSpec, PassiveController
 from server.api.schemas.terrain import FlatTerrain, TerrainSpec
@@ -153,6 +164,17 @@ class StepOut(BaseModel):
     impulse: Pair = Field(description="ground impulse on the landing foot, world [N·s]")
     energy_lost: float = Field(description="kinetic energy lost at impact [J]")
 
+    @classmethod
+    def from_core(cls, rec: StepRecord) -> StepOut:
+        return cls.model_construct(
+            index=int(rec.index), t_start=float(rec.t_start), t_impact=float(rec.t_impact),
+            duration=float(rec.duration), stance_foot=pair(rec.stance_foot),
+            foothold=pair(rec.foothold), step_length=float(rec.step_length),
+            step_dx=float(rec.step_dx), step_dy=float(rec.step_dy),
+            **{name: pair(getattr(rec, name)) for name in (
+                "q_start", "dq_start", "q_pre", "dq_pre", "q_post", "dq_post", "impulse")},
+            energy_lost=float(rec.energy_lost))
+
 
 class FinalState(BaseModel):
     """Where the run stopped (post-impact after a completed step)."""
@@ -191,3 +213,21 @@ class SimulateResult(BaseModel):
     request: dict[str, Any] | None = Field(
         default=None, description="the request that produced this walk (model, controller, "
                                   "start, terrain, steps): POST it again to reproduce the run")
+
+    @classmethod
+    def from_core(cls, sim: Simulation, model: CompassGait, terrain: Terrain, result_id: str,
+                  request: dict[str, Any] | None = None) -> SimulateResult:
+        """A simulation's response, built without validating it again (gaitcore made it;
+        the request was validated at the boundary)."""
+        return cls.model_construct(
+            request=request, result_id=result_id, status=sim.status.value,
+            message=sim.message, ok=bool(sim.ok), model=model_out(model),
+            terrain=terrain.to_dict(), steps=[StepOut.from_core(r) for r in sim.steps],
+            final=FinalState.model_construct(
+                q=pair(sim.q_final), dq=pair(sim.dq_final),
+                drake_state=tuple(to_drake(sim.q_final, sim.dq_final).tolist()),
+                stance_foot=pair(sim.stance_foot_final), t=float(sim.t_final)),
+            trajectory=Trajectory.model_construct(
+                t=sim.t.tolist(), step=sim.step.astype(int).tolist(), q=pairs(sim.q),
+                dq=pairs(sim.dq), torque=sim.torque.tolist(), energy=sim.energy.tolist(),
+                stance_foot=pairs(sim.stance_foot)))

@@ -4,8 +4,10 @@ from __future__ import annotations
 
 from typing import Any
 
+import numpy as np
 from pydantic import BaseModel, Field, model_validator
 
+from gaitcore import Terrain
 from server.api.schemas.common import Coordinate, Pair, Request
 from server.api.schemas.terrain import TerrainSpec
 
@@ -39,3 +41,14 @@ class TerrainResult(BaseModel):
     x_range: Pair
     risers: list[float] = Field(description="x of the vertical risers [m]")
     profile: Profile
+
+    @classmethod
+    def from_core(cls, terrain: Terrain, x_range: tuple[float, float], xs: np.ndarray,
+                  ys: np.ndarray, landable: np.ndarray, result_id: str) -> TerrainResult:
+        """A terrain's profile response, built without validating it again."""
+        lo, hi = x_range
+        return cls.model_construct(
+            result_id=result_id, terrain=terrain.to_dict(), x_range=(float(lo), float(hi)),
+            risers=terrain.risers().tolist(),
+            profile=Profile.model_construct(x=xs.tolist(), y=ys.tolist(),
+                                            landable=landable.astype(bool).tolist()))
