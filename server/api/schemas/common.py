@@ -74,7 +74,8 @@ class ModelParameters(Request):
 
 def model_out(model: CompassGait) -> ModelParameters:
     """A walker in a response, built without validating it again."""
-    return ModelParameters.model_construct(**model.to_dict())
+    fields: dict[str, Any] = model.to_dict()
+    return ModelParameters.model_construct(**fields)
 
 
 def pair(a: np.ndarray) -> tuple[float, float]:

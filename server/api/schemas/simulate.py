@@ -166,14 +166,14 @@ class StepOut(BaseModel):
 
     @classmethod
     def from_core(cls, rec: StepRecord) -> StepOut:
+        states: dict[str, Any] = {name: pair(getattr(rec, name)) for name in (
+            "q_start", "dq_start", "q_pre", "dq_pre", "q_post", "dq_post", "impulse")}
         return cls.model_construct(
             index=int(rec.index), t_start=float(rec.t_start), t_impact=float(rec.t_impact),
             duration=float(rec.duration), stance_foot=pair(rec.stance_foot),
             foothold=pair(rec.foothold), step_length=float(rec.step_length),
             step_dx=float(rec.step_dx), step_dy=float(rec.step_dy),
-            **{name: pair(getattr(rec, name)) for name in (
-                "q_start", "dq_start", "q_pre", "dq_pre", "q_post", "dq_post", "impulse")},
-            energy_lost=float(rec.energy_lost))
+            **states, energy_lost=float(rec.energy_lost))
 
 
 class FinalState(BaseModel):
