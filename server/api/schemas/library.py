@@ -2,11 +2,14 @@
 
 from __future__ import annotations
 
-from typing import Annotated, Literal
+import math
+from dataclasses import asdict
+from typing import Annotated, Any, Literal
 
+import numpy as np
 from pydantic import BaseModel, Field, model_validator
 
-from gaitcore import LibrarySpec
+from gaitcore import LibrarySpec, PrimitiveLibrary
 from server.api.schemas.common import ModelParameters, ModelSpec, Pair, Request, fixed
 
 #: Bounds of a library built on request: its size is configurations² × shapes primitives.
@@ -122,6 +125,11 @@ class LibraryInfo(BaseModel):
     configurations: list[Pair] = Field(description="(step_length, height_change) [m] by index")
     delta: list[float] = Field(description="impact factor δ into each configuration")
 
+    @classmethod
+    def from_core(cls, lib: PrimitiveLibrary, header: dict[str, Any]) -> LibraryInfo:
+        """A library's entry: ``header`` (id, name, origin, created_at) and its summary."""
+        return cls.model_validate({**header, **library_summary(lib)})
+
 
 class PrimitiveTable(BaseModel):
     """Primitives ``offset … offset + len − 1``, one array entry each (infinite or NaN
@@ -145,3 +153,30 @@ class PrimitiveTable(BaseModel):
 
 class LibraryDetail(LibraryInfo):
     primitives: PrimitiveTable
+
+    @classmethod
+    def from_core(cls, lib: PrimitiveLibrary, header: dict[str, Any], offset: int,
+                  limit: int) -> LibraryDetail:
+        """``header`` (a LibraryInfo's fields) and primitives ``offset … offset + limit − 1``."""
+        s = slice(offset, min(len(lib), offset + limit))
+        table = {"offset": offset, "total": len(lib), "start": lib.start[s].tolist(),
+                 "end": lib.end[s].tolist(), "shape": lib.shape[s].tolist(),
+                 "feasible": lib.feasible[s].tolist(),
+                 "lower_limit": lib.lower_limit[s].tolist(),
+                 "upper_limit": lib.upper_limit[s].tolist(),
+                 **{name: finite_list(getattr(lib, name)[s])
+                    for name in ("z_lo", "z_hi", "gamma_f", "psi_f", "theta0", "thetaf")}}
+        return cls.model_validate({**header, **library_summary(lib), "primitives": table})
+
+
+def finite_list(a: np.ndarray) -> list[float | None]:
+    """Numbers of a response, NaN and infinities as null."""
+    return [float(v) if math.isfinite(v) else None for v in np.asarray(a, dtype=float).tolist()]
+
+
+def library_summary(lib: PrimitiveLibrary) -> dict[str, Any]:
+    """What GET /api/libraries says about a library besides its id, name and origin."""
+    return {"size": len(lib), "feasible": int(lib.feasible.sum()), "model": lib.model.to_dict(),
+            "spec": asdict(lib.spec),
+            "configurations": np.asarray(lib.configurations, dtype=float).reshape(-1, 2).tolist(),
+            "delta": lib.delta.tolist()}

@@ -2,12 +2,25 @@
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
-from typing import Literal
+from typing import Any, Literal
 
+import numpy as np
 from pydantic import BaseModel, Field, model_validator
 
-from gaitcore import COSTS, PLANNERS, ExecutionStatus, FootholdRules, Goal, PlanStatus
+from gaitcore import (
+    COSTS,
+    PLANNERS,
+    Execution,
+    ExecutionStatus,
+    FootholdRules,
+    Goal,
+    Plan,
+    PlanStatus,
+    PrimitiveLibrary,
+    Start,
+)
 from gaitcore.planning.execute import MAX_EXECUTED_STEPS
 from server.api.schemas.common import Coordinate, Pair, Request
 from server.api.schemas.library import MAX_CONFIGURATIONS, LibraryId
@@ -199,6 +212,25 @@ class PlanResult(BaseModel):
         description="first-step entry speeds from which the whole sequence is feasible "
                     "(backward recursion); null when unbounded or no steps")
 
+    @classmethod
+    def from_core(cls, p: Plan, lib: PrimitiveLibrary, library_id: str, start: Start,
+                  goal: GoalSpec, result_id: str) -> PlanResult:
+        """A plan: gaitcore.Plan's fields and per-step library data."""
+        ks = p.primitives
+        return cls.model_validate({
+            "result_id": result_id, "library": library_id, "status": p.status.value,
+            "message": p.message, "ok": p.ok, "planner": p.planner, "cost_kind": p.cost_kind,
+            "start": resolved_start(lib, start), "goal": goal.model_dump(),
+            "primitives": ks.tolist(), "footholds": _pairs(p.footholds),
+            "z_plus": p.z_plus.tolist(), "z_minus": p.z_minus.tolist(),
+            "energy": p.energy.tolist(), "step_times": p.step_times.tolist(),
+            "total_time": p.total_time,
+            "intervals": [[float(lib.z_lo[k]), _finite(lib.z_hi[k])] for k in ks],
+            "configurations": _pairs(lib.configurations[lib.end[ks]]),
+            "shapes": lib.shape[ks].tolist(), "cost": p.cost, "nodes_expanded": p.nodes_expanded,
+            "wall_time": p.wall_time, "entry_interval": [_finite(v) for v in p.entry_interval],
+        })
+
 
 class ExecutedStepOut(BaseModel):
     index: int
@@ -231,6 +263,42 @@ class ExecutionResult(BaseModel):
     max_speed_error: float
     terrain: dict[str, object] = Field(description="the simulated terrain (with noise)")
     duration: float = Field(description="simulated time [s]")
+
+    @classmethod
+    def from_core(cls, run: Execution, lib: PrimitiveLibrary, library_id: str, start: Start,
+                  goal: GoalSpec, planner: str, horizon: int | None,
+                  result_id: str) -> ExecutionResult:
+        """A receding-horizon execution: predicted against simulated, step by step."""
+        return cls.model_validate({
+            "result_id": result_id, "library": library_id, "status": run.status.value,
+            "message": run.message, "ok": run.ok, "planner": planner, "horizon": horizon,
+            "start": resolved_start(lib, start), "goal": goal.model_dump(),
+            "steps": [{"index": s.index, "primitive": s.primitive,
+                       "predicted_theta_dot": s.predicted_theta_dot,
+                       "simulated_theta_dot": s.simulated_theta_dot,
+                       "speed_error": s.speed_error,
+                       "planned_foothold": s.planned_foothold.tolist(),
+                       "foothold": s.foothold.tolist(), "plan_steps": s.plan_steps,
+                       "plan_nodes": s.plan_nodes, "plan_wall_time": s.plan_wall_time}
+                      for s in run.steps],
+            "footholds": _pairs(run.footholds), "max_speed_error": run.max_speed_error,
+            "terrain": run.terrain.to_dict(), "duration": run.simulation.t_final,
+        })
+
+
+def resolved_start(lib: PrimitiveLibrary, start: Start) -> dict[str, Any]:
+    """A start in the library's terms: its configuration's step length and height."""
+    length, height = lib.configurations[start.configuration]
+    return {"x": start.x, "configuration": int(start.configuration),
+            "step_length": float(length), "height_change": float(height), "z": start.z}
+
+
+def _finite(v: float) -> float | None:
+    return float(v) if math.isfinite(v) else None
+
+
+def _pairs(a: np.ndarray) -> list[list[float]]:
+    return np.asarray(a, dtype=float).reshape(-1, 2).tolist()
 
 
 class NamedOption(BaseModel):

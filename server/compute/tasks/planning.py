@@ -29,17 +29,15 @@ from gaitcore import (
     execute,
     plan,
 )
-from server.api.convert import Output
-from server.api.convert_planning import (
-    execution_output,
-    library_detail,
-    library_output,
-    library_summary,
-    plan_output,
-)
-from server.api.schemas.plan import GoalSpec, StartRecipe
+from server.api.convert import TRAJECTORY_COLUMNS, Output, WalkContext, trajectory_table
+from server.api.schemas.library import LibraryDetail, LibraryInfo, library_summary
+from server.api.schemas.plan import ExecutionResult, GoalSpec, PlanResult, StartRecipe
 from server.compute.progress import Progress, Reporter
 
+#: The CSV columns of a plan: one row per step.
+PLAN_COLUMNS = ("step", "primitive", "start_configuration", "end_configuration", "shape",
+                "step_length", "height_change", "foothold_x", "foothold_y", "z_plus",
+                "z_minus", "z_lo", "z_hi", "energy", "step_time")
 #: Libraries a worker keeps loaded (the default, and the last few others used).
 CACHED_LIBRARIES = 3
 
@@ -106,6 +104,19 @@ def run_library_build(model: CompassGait, spec: LibrarySpec, path: str,
     return library_output(lib, header)
 
 
+def library_output(lib: PrimitiveLibrary, header: dict[str, Any]) -> Output:
+    """A built library as a stored result (its LibraryInfo); the summary carries the
+    fields the registry keeps."""
+    summary = library_summary(lib)
+    body = LibraryInfo.from_core(lib, header)
+    configs = lib.configurations
+    table = np.column_stack([np.arange(len(configs)), configs, lib.delta])
+    message = f"built {len(lib)} primitives, {summary['feasible']} feasible"
+    return Output("library", body.__pydantic_serializer__.to_json(body),
+                  ("configuration", "step_length", "height_change", "delta"), table,
+                  {"status": "built", "message": message, "library": summary})
+
+
 def run_library_check(path: str, model: CompassGait, spec: LibrarySpec,
                       progress: Progress | None = None) -> dict[str, Any] | None:
     """The summary of the library in ``path`` if it was built for ``model`` and ``spec``
@@ -121,7 +132,8 @@ def run_library_check(path: str, model: CompassGait, spec: LibrarySpec,
 
 def run_library_detail(path: str, header: dict[str, Any], offset: int, limit: int,
                        progress: Progress | None = None) -> bytes:
-    return library_detail(library_at(path), header, offset, limit)
+    body = LibraryDetail.from_core(library_at(path), header, offset, limit)
+    return body.__pydantic_serializer__.to_json(body)
 
 
 def run_plan(path: str, library_id: str, terrain: Terrain, start: StartRecipe, goal: GoalSpec,
@@ -131,7 +143,15 @@ def run_plan(path: str, library_id: str, terrain: Terrain, start: StartRecipe, g
     lib = library_at(path)
     s = resolve_start(lib, start)
     p = plan(lib, terrain, s, goal.build(), **options)
-    return plan_output(p, lib, library_id, s, goal, result_id)
+    body = PlanResult.from_core(p, lib, library_id, s, goal, result_id)
+    ks = p.primitives
+    n, ends = ks.size, lib.end[ks]
+    table = np.column_stack([np.arange(n), ks, lib.start[ks], ends, lib.shape[ks],
+                             lib.configurations[ends].reshape(n, 2),
+                             p.footholds[1:].reshape(n, 2), p.z_plus, p.z_minus, lib.z_lo[ks],
+                             lib.z_hi[ks], p.energy, p.step_times]).reshape(n, len(PLAN_COLUMNS))
+    return Output("plan", body.__pydantic_serializer__.to_json(body), PLAN_COLUMNS, table,
+                  {"status": p.status.value, "message": p.message, "steps": n})
 
 
 def run_execute(path: str, library_id: str, terrain: Terrain, start: StartRecipe,
@@ -148,8 +168,14 @@ def run_execute(path: str, library_id: str, terrain: Terrain, start: StartRecipe
                       "elapsed": time.monotonic() - t0})
 
     run = execute(lib, terrain, s, goal.build(), progress=stepped, **options)
-    return execution_output(run, lib, library_id, s, goal, options["planner"],
-                            options["horizon"], result_id)
+    body = ExecutionResult.from_core(run, lib, library_id, s, goal, options["planner"],
+                                     options["horizon"], result_id)
+    # The table is the joined walk's samples, so the 3D view plays it with its footholds.
+    table = trajectory_table(run.simulation, lib.model).reshape(-1, len(TRAJECTORY_COLUMNS))
+    return Output("execution", body.__pydantic_serializer__.to_json(body), TRAJECTORY_COLUMNS,
+                  table, {"status": run.status.value, "message": run.message,
+                          "steps": len(run.steps)},
+                  WalkContext(lib.model, run.terrain, np.asarray(run.footholds, dtype=float)))
 
 
 TASKS: dict[str, Callable[..., Any]] = {
