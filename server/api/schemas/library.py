@@ -155,10 +155,12 @@ class LibraryDetail(LibraryInfo):
     primitives: PrimitiveTable
 
     @classmethod
-    def from_core(cls, lib: PrimitiveLibrary, header: dict[str, Any], offset: int,
-                  limit: int) -> LibraryDetail:
-        """``header`` (a LibraryInfo's fields) and primitives ``offset … offset + limit − 1``."""
-        s = slice(offset, min(len(lib), offset + limit))
+    def from_core(cls, lib: PrimitiveLibrary, header: dict[str, Any], offset: int = 0,
+                  limit: int | None = None) -> LibraryDetail:
+        """``header`` (a LibraryInfo's fields) and primitives ``offset … offset + limit − 1``
+        (``limit`` None: to the last)."""
+        end = len(lib) if limit is None else min(len(lib), offset + limit)
+        s = slice(offset, end)
         table = {"offset": offset, "total": len(lib), "start": lib.start[s].tolist(),
                  "end": lib.end[s].tolist(), "shape": lib.shape[s].tolist(),
                  "feasible": lib.feasible[s].tolist(),
