@@ -9,12 +9,19 @@ description, and a request over one is a 422 naming the field.
 from __future__ import annotations
 
 import math
-from typing import Literal
+from typing import Any, Literal
 
 import numpy as np
 from pydantic import BaseModel, Field, ValidationInfo, field_validator, model_validator
 
-from gaitcore import SweepStatus
+from gaitcore import (
+    Basin,
+    BifurcationDiagram,
+    CompassGait,
+    PeriodDoubling,
+    SweepResult,
+    SweepStatus,
+)
 from server.api.schemas.common import DrakeState, ModelParameters, ModelSpec, Pair, Request, State
 from server.api.schemas.jobs import TimeLimit
 from server.api.schemas.simulate import StatusName
@@ -224,6 +231,22 @@ class BifurcationResult(BaseModel):
     record: int
     tol: float
 
+    @classmethod
+    def from_core(cls, diagram: BifurcationDiagram, doubling: PeriodDoubling | None,
+                  model: CompassGait, start: dict[str, Any], options: dict[str, Any],
+                  message: str, result_id: str) -> BifurcationResult:
+        """A bifurcation diagram (gaitcore.BifurcationDiagram) and its first doubling."""
+        return cls.model_validate({
+            "result_id": result_id, "status": "completed", "message": message,
+            "model": model.to_dict(), "slopes": diagram.slopes.tolist(),
+            "periods": [p.tolist() for p in diagram.periods],
+            "angles": [a.tolist() for a in diagram.angles],
+            "branches": diagram.branches.tolist(), "walk_status": diagram.status.tolist(),
+            "start": start, "tol": diagram.tol, **options,
+            "doubling": None if doubling is None else {
+                "slope": doubling.slope, "bracket": list(doubling.bracket),
+                "message": doubling.message},
+        })
 
 class CycleSummary(BaseModel):
     q: Pair = Field(description="post-impact fixed point, seed coordinates [rad]")
@@ -262,6 +285,28 @@ class BasinResult(BaseModel):
     walked_rows: list[bool] | None = Field(None, description="per dq1 row, whether it was "
                                                              "walked")
 
+    @classmethod
+    def from_core(cls, basin: Basin, offsets1: np.ndarray, offsets2: np.ndarray,
+                  model: CompassGait, angle: float, status: str, message: str,
+                  rows: np.ndarray, partial: bool, result_id: str) -> BasinResult:
+        """A basin of attraction (gaitcore.Basin); ``rows`` the q̇1 rows walked."""
+        cycle = basin.cycle
+        return cls.model_validate({
+            "result_id": result_id, "status": status, "message": message,
+            "model": model.to_dict(), "slope": angle,
+            "cycle": {"q": cycle.q.tolist(), "dq": cycle.dq.tolist(),
+                      "drake_state": np.asarray(cycle.drake_state).tolist(),
+                      "period": cycle.period,
+                      "eigenvalue_moduli": np.abs(cycle.eigenvalues).tolist(),
+                      "stable": cycle.stable},
+            "dq1_offsets": offsets1.tolist(), "dq2_offsets": offsets2.tolist(),
+            "dq1": basin.dq1.tolist(), "dq2": basin.dq2.tolist(),
+            "converged": basin.converged.tolist(), "walk_status": basin.status.tolist(),
+            "steps_taken": basin.steps_taken.tolist(),
+            "distance": finite_grid(basin.distance),
+            "fraction": float(basin.converged[rows].mean()), "steps": basin.steps,
+            "tol": basin.tol, "partial": partial, "walked_rows": rows.tolist(),
+        })
 
 class ShapeSweepResult(BaseModel):
     """Grids are indexed ``[i][j]``: ``i`` along offset1, ``j`` along offset2."""
@@ -287,3 +332,24 @@ class ShapeSweepResult(BaseModel):
     errors: list[list[str]] = Field(description="why a case failed ('' when ok)")
     widest: Pair | None = Field(description="(offset1, offset2) of the widest finite "
                                             "interval [rad]")
+
+    @classmethod
+    def from_core(cls, res: SweepResult, model: CompassGait, options: dict[str, Any],
+                  message: str, feasible: np.ndarray, width: np.ndarray,
+                  widest: list[float] | None, result_id: str) -> ShapeSweepResult:
+        """A shape sweep (gaitcore.SweepResult over the two offsets)."""
+        o1, o2 = res.axes["offset1"], res.axes["offset2"]
+        return cls.model_validate({
+            "result_id": result_id, "status": res.status.value, "message": message,
+            "model": model.to_dict(), **options, "offset1": o1.tolist(),
+            "offset2": o2.tolist(), "feasible": feasible.tolist(),
+            "z_lo": finite_grid(res.values["z_lo"]), "z_hi": finite_grid(res.values["z_hi"]),
+            "width": finite_grid(width), "ok": res.ok.tolist(),
+            "errors": res.errors.astype(str).tolist(), "widest": widest,
+        })
+
+
+def finite_grid(a: np.ndarray) -> list[list[float | None]]:
+    """A grid of a response, NaN and infinities as null."""
+    return [[float(v) if math.isfinite(v) else None for v in row]
+            for row in np.asarray(a, dtype=float).tolist()]

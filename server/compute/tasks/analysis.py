@@ -11,6 +11,7 @@ so the rows stacked are the whole grid's sweep.
 from __future__ import annotations
 
 import concurrent.futures as cf
+import math
 from collections.abc import Callable
 from typing import Any
 
@@ -18,10 +19,13 @@ import numpy as np
 
 from gaitcore import (
     Basin,
+    BifurcationDiagram,
     CompassGait,
+    PeriodDoubling,
     Slope,
     SweepResult,
     SweepStatus,
+    WalkStatus,
     basin_of_attraction,
     bifurcation_diagram,
     doubling_from_diagram,
@@ -29,7 +33,7 @@ from gaitcore import (
     shape_interval_widths,
 )
 from server.api.convert import Output
-from server.api.convert_analysis import basin_output, bifurcation_output, shape_sweep_output
+from server.api.schemas.analysis import BasinResult, BifurcationResult, ShapeSweepResult
 from server.compute.progress import Progress, Reporter
 
 #: The walk status of a basin's rows that a cancel left unwalked.
@@ -172,3 +176,115 @@ def run_shape_sweep(model: CompassGait, offsets1: np.ndarray, offsets2: np.ndarr
 TASKS: dict[str, Callable[..., Any]] = {
     "bifurcation": run_bifurcation, "basin": run_basin, "shape_sweep": run_shape_sweep,
 }
+
+
+# -- stored results: the body (from_core), the table, the summary -------------------------
+def _short(v: float) -> str:
+    """A grid value for a sentence: linspace's 1e-16 residues shown as 0."""
+    return f"{round(float(v), 12) + 0.0:.4g}"
+
+
+# -- bifurcation diagram ----------------------------------------------------------------
+BIFURCATION_COLUMNS = ("slope_index", "slope", "branches", "walked", "k", "period", "angle")
+
+
+def bifurcation_output(diagram: BifurcationDiagram, doubling: PeriodDoubling | None,
+                       model: CompassGait, start: dict[str, Any], options: dict[str, Any],
+                       result_id: str) -> Output:
+    """The diagram's JSON; CSV one row per slope and distinct value ``k`` (the k-th
+    smallest period and the k-th smallest angle, NaN past the shorter list)."""
+    walked = diagram.status == WalkStatus.STEPS_DONE.value
+    counts = np.bincount(np.minimum(diagram.branches, 3), minlength=4)
+    message = (f"walked {diagram.slopes.size} slopes: period 1 at {counts[1]}, period 2 at "
+               f"{counts[2]}, more branches at {counts[3]}; the walker failed at "
+               f"{int((~walked).sum())}")
+    if doubling is not None:
+        message += (f"; first period doubling near {doubling.slope:.5f} rad "
+                    f"({doubling.message})")
+    body = BifurcationResult.from_core(diagram, doubling, model, start, options, message,
+                                       result_id)
+    rows = []
+    for i, (slope, p, a) in enumerate(zip(diagram.slopes, diagram.periods, diagram.angles,
+                                          strict=True)):
+        for k in range(max(1, p.size, a.size)):
+            rows.append([i, slope, diagram.branches[i], walked[i], k,
+                         p[k] if k < p.size else math.nan, a[k] if k < a.size else math.nan])
+    table = np.array(rows, dtype=float).reshape(-1, len(BIFURCATION_COLUMNS))
+    return Output("bifurcation", body.__pydantic_serializer__.to_json(body),
+                  BIFURCATION_COLUMNS, table, {"status": "completed", "message": message})
+
+
+# -- basin of attraction ----------------------------------------------------------------
+BASIN_COLUMNS = ("i", "j", "dq1_offset", "dq2_offset", "dq1", "dq2", "converged", "walked",
+                 "steps_taken", "distance")
+
+
+def basin_output(basin: Basin, offsets1: np.ndarray, offsets2: np.ndarray, model: CompassGait,
+                 angle: float, result_id: str, walked: np.ndarray | None = None) -> Output:
+    """The basin's JSON (grids ``[i][j]``, i along q̇1); CSV one row per grid point walked.
+
+    ``walked`` (per q̇1 row) marks a cancelled basin's partial result: status
+    ``cancelled``, the other rows' walk status ``not_walked``, and counts of the walked."""
+    cycle = basin.cycle
+    n1, n2 = basin.converged.shape
+    stable = "stable" if cycle.stable else "unstable"
+    rows = np.ones(n1, bool) if walked is None else np.asarray(walked, bool)
+    n_walked = int(rows.sum()) * n2
+    fraction = float(basin.converged[rows].mean())
+    message = (f"{int(basin.converged.sum())} of {n_walked} states "
+               f"({100 * fraction:.1f} %) reach the {stable} cycle (period "
+               f"{cycle.period:.5f} s) within {basin.steps} steps")
+    status = "completed" if walked is None else "cancelled"
+    if walked is not None:
+        message = (f"partial: {n_walked} of {basin.converged.size} states walked before the "
+                   f"cancel; {message}")
+    body = BasinResult.from_core(basin, offsets1, offsets2, model, angle, status, message,
+                                 rows, walked is not None, result_id)
+    i, j = np.meshgrid(np.flatnonzero(rows), np.arange(n2), indexing="ij")
+    table = np.column_stack([
+        i.ravel(), j.ravel(), offsets1[i.ravel()], offsets2[j.ravel()], basin.dq1[i.ravel()],
+        basin.dq2[j.ravel()], basin.converged[rows].ravel(),
+        (basin.status == WalkStatus.STEPS_DONE.value)[rows].ravel(),
+        basin.steps_taken[rows].ravel(), basin.distance[rows].ravel()]).astype(float)
+    return Output("basin", body.__pydantic_serializer__.to_json(body), BASIN_COLUMNS, table,
+                  {"status": status, "message": message, "partial": walked is not None})
+
+
+# -- shape sweep ------------------------------------------------------------------------
+SHAPE_COLUMNS = ("i", "j", "offset1", "offset2", "ok", "feasible", "z_lo", "z_hi", "width")
+
+
+def shape_sweep_output(res: SweepResult, model: CompassGait, options: dict[str, Any],
+                       result_id: str) -> Output:
+    """The sweep's JSON (grids ``[i][j]``, i along offset1); CSV one row per shape."""
+    o1, o2 = res.axes["offset1"], res.axes["offset2"]
+    feasible = np.where(res.ok, res.values["feasible"], 0.0).astype(bool)
+    width = np.asarray(res.values["width"], dtype=float)
+    finite = np.where(np.isfinite(width), width, -math.inf)
+    widest = None
+    message = (f"{int(res.ok.sum())} of {res.ok.size} shapes analysed, "
+               f"{int(feasible.sum())} feasible")
+    if feasible.any() and np.isfinite(finite).any():
+        a, b = np.unravel_index(int(np.argmax(finite)), finite.shape)
+        widest = [float(o1[a]), float(o2[b])]
+        message += (f"; the widest interval, {finite[a, b]:.5g} rad²/s², at offsets "
+                    f"({_short(o1[a])}, {_short(o2[b])}) rad")
+    partial = res.status == SweepStatus.CANCELLED
+    unrun = (~res.ok) & (res.errors == "cancelled") if partial else np.zeros_like(res.ok)
+    failed = (~res.ok) & ~unrun
+    if failed.any():
+        message += (f"; {int(failed.sum())} failed "
+                    f"({sorted(set(res.errors[failed].tolist()))[0]})")
+    if partial:
+        message = (f"partial: {res.ok.size - int(unrun.sum())} of {res.ok.size} shapes "
+                   f"reached before the cancel; {message}")
+    body = ShapeSweepResult.from_core(res, model, options, message, feasible, width, widest,
+                                      result_id)
+    i, j = np.meshgrid(np.arange(o1.size), np.arange(o2.size), indexing="ij")
+    z_lo, z_hi = (np.asarray(res.values[k], dtype=float).ravel() for k in ("z_lo", "z_hi"))
+    table = np.column_stack([
+        i.ravel(), j.ravel(), o1[i.ravel()], o2[j.ravel()], res.ok.ravel(), feasible.ravel(),
+        z_lo, z_hi, width.ravel()]).astype(float)
+    return Output("shape_sweep", body.__pydantic_serializer__.to_json(body), SHAPE_COLUMNS,
+                  table, {"status": res.status.value, "message": message,
+                          "partial": bool(partial)})
