@@ -338,6 +338,7 @@ class ShapeSweepResult(BaseModel):
                   message: str, feasible: np.ndarray, width: np.ndarray,
                   widest: list[float] | None, result_id: str) -> ShapeSweepResult:
         """A shape sweep (gaitcore.SweepResult over the two offsets)."""
+        assert res.axes is not None  # a grid sweep has its axes
         o1, o2 = res.axes["offset1"], res.axes["offset2"]
         return cls.model_validate({
             "result_id": result_id, "status": res.status.value, "message": message,

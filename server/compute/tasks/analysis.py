@@ -257,6 +257,7 @@ SHAPE_COLUMNS = ("i", "j", "offset1", "offset2", "ok", "feasible", "z_lo", "z_hi
 def shape_sweep_output(res: SweepResult, model: CompassGait, options: dict[str, Any],
                        result_id: str) -> Output:
     """The sweep's JSON (grids ``[i][j]``, i along offset1); CSV one row per shape."""
+    assert res.axes is not None  # a grid sweep has its axes
     o1, o2 = res.axes["offset1"], res.axes["offset2"]
     feasible = np.where(res.ok, res.values["feasible"], 0.0).astype(bool)
     width = np.asarray(res.values["width"], dtype=float)
