@@ -63,7 +63,7 @@ from gaitcore.vhc.constraints import (
     step_on_terrain,
 )
 from gaitcore.vhc.controller import ConstraintController
-from gaitcore.vhc.gaits import GAIT_NAMES, HZDGait, hzd_gait
+from gaitcore.vhc.gaits import GAIT_NAMES, HZDGait, hzd_gait, on_constraint_state
 from gaitcore.vhc.impact_factor import (
     GaitStatus,
     ImpactFactor,
@@ -81,6 +81,7 @@ from gaitcore.vhc.zero_dynamics import (
     SingularConstraintError,
     ZeroDynamics,
     admissible_interval,
+    feasible_band,
     zero_dynamics,
 )
 
@@ -180,6 +181,7 @@ __all__ = [
     "doubling_from_eigenvalues",
     "execute",
     "expand_grid",
+    "feasible_band",
     "feet_configuration",
     "find_limit_cycle",
     "fixed_point",
@@ -198,6 +200,7 @@ __all__ = [
     "load_urdf",
     "make_impact_invariant",
     "make_invariant",
+    "on_constraint_state",
     "optimize_gait",
     "period_one_branch",
     "plan",

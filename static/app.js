@@ -10,7 +10,7 @@ import { ModelPanel } from "./js/model.js";
 import { OptimizePanel } from "./js/optimize.js";
 import { Planner } from "./js/plan.js";
 import { Simulate } from "./js/simulate.js";
-import { ScenarioLinkError, Store, decodeHash, defaultScenario, parseScenario } from "./js/state.js";
+import { ScenarioLinkError, Store, decodeHash, defaultScenario, exportScenario, parseScenario } from "./js/state.js";
 import { VizView } from "./js/viz.js";
 import { WalkerPanel } from "./js/walker.js";
 
@@ -47,7 +47,7 @@ function wireTabs(store) {
 function wireScenario(store, panels) {
   const status = $("#app-status");
   $("#scenario-export").addEventListener("click", () => {
-    download("gait-explorer-scenario.json", JSON.stringify(store.s, null, 2));
+    download("gait-explorer-scenario.json", JSON.stringify(exportScenario(store.s), null, 2));
   });
   $("#scenario-import").addEventListener("change", async (e) => {
     const file = e.target.files[0];
