@@ -213,7 +213,7 @@ def baselines() -> dict[str, float]:
 
 def plan_baseline(directory: Path) -> float:
     """gaitcore.plan on the server's default library file (after the server made it)."""
-    from gaitcore import Flat, Goal, PrimitiveLibrary, Start, plan
+    from gaitcore import Flat, Goal, PlanStart, PrimitiveLibrary, plan
     from server.settings import Settings
     from server.state.libraries import DEFAULT_MODEL, cache_name
 
@@ -221,7 +221,7 @@ def plan_baseline(directory: Path) -> float:
     lib = PrimitiveLibrary.load(directory / cache_name(DEFAULT_MODEL(), settings.library_spec))
     c = lib.configuration_of(0.3, 0.0)
     k = np.flatnonzero((lib.start == c) & (lib.end == c) & lib.feasible)
-    start = Start(-0.9, c, float(0.5 * (lib.z_lo[k].max() + lib.z_hi[k].min())))
+    start = PlanStart(-0.9, c, float(0.5 * (lib.z_lo[k].max() + lib.z_hi[k].min())))
     p = plan(lib, Flat(), start, Goal(steps=100), planner=PLANNER)
     assert p.ok and p.steps == 100, p.message
     return median_seconds(lambda: plan(lib, Flat(), start, Goal(steps=100), planner=PLANNER),

@@ -20,7 +20,7 @@ import numpy as np
 from gaitcore import CompassGait, random_blocks
 from gaitcore.planning.execute import execute
 from gaitcore.planning.library import LibrarySpec, build_library
-from gaitcore.planning.search import PLANNERS, Goal, Start, plan
+from gaitcore.planning.search import PLANNERS, Goal, PlanStart, plan
 
 
 def main(argv: list[str] | None = None) -> None:
@@ -41,7 +41,7 @@ def main(argv: list[str] | None = None) -> None:
     print(f"course {args.seed}: risers at {np.round(course.risers()[:8], 2).tolist()} …")
     c = lib.configuration_of(0.3, 0.0)
     k = np.flatnonzero((lib.start == c) & (lib.end == c) & lib.feasible)
-    start = Start(-0.9, c, float(0.5 * (lib.z_lo[k].max() + lib.z_hi[k].min())))
+    start = PlanStart(-0.9, c, float(0.5 * (lib.z_lo[k].max() + lib.z_hi[k].min())))
 
     print(f"\n{'planner':22s} {'status':10s} {'steps':>5s} {'nodes':>7s} {'ms':>8s}")
     for name in PLANNERS:

@@ -17,7 +17,7 @@ import numpy as np
 from gaitcore import CompassGait, random_stones
 from gaitcore.planning.execute import execute
 from gaitcore.planning.library import LibrarySpec, build_library
-from gaitcore.planning.search import Goal, Start, plan
+from gaitcore.planning.search import Goal, PlanStart, plan
 
 
 def main(argv: list[str] | None = None) -> None:
@@ -35,7 +35,7 @@ def main(argv: list[str] | None = None) -> None:
     print(f"{stones.starts.size} stones; gaps {np.round(gaps, 3)[:6].tolist()} …")
     c = lib.configuration_of(0.3, 0.0)
     k = np.flatnonzero((lib.start == c) & (lib.end == c) & lib.feasible)
-    start = Start(-0.3, c, float(0.5 * (lib.z_lo[k].max() + lib.z_hi[k].min())))
+    start = PlanStart(-0.3, c, float(0.5 * (lib.z_lo[k].max() + lib.z_hi[k].min())))
     p = plan(lib, stones, start, Goal(x=goal_x), planner="best_first_viability", time_limit=10)
     print(f"plan: {p.message} ({p.nodes_expanded} nodes, {p.wall_time * 1e3:.1f} ms)")
     if p.ok:

@@ -38,7 +38,6 @@ from gaitcore.planning.search import (
     Plan,
     PlanStart,
     PlanStatus,
-    Start,
     plan,
     viable_speeds,
 )
@@ -157,7 +156,6 @@ __all__ = [
     "Simulation",
     "SingularConstraintError",
     "Slope",
-    "Start",  # the former name of PlanStart
     "StepMap",
     "StepPrediction",
     "StepRecord",

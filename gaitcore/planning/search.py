@@ -65,10 +65,6 @@ class PlanStart:
     z: float
 
 
-#: The former name of :class:`PlanStart`, kept for existing callers.
-Start = PlanStart
-
-
 @dataclass(frozen=True)
 class Goal:
     """Stop when the stance foot reaches ``x`` [m] or after ``steps`` steps (either may be

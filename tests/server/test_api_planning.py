@@ -19,7 +19,7 @@ from gaitcore import (
     Blocks,
     Goal,
     LibrarySpec,
-    Start,
+    PlanStart,
     build_library,
     execute,
     generate_terrain,
@@ -66,8 +66,8 @@ def course():
                                                 if k != "generator"})
 
 
-def benchmark_start(lib) -> Start:
-    return Start(-0.9, lib.configuration_of(0.3, 0.0), start_speed(lib, 0.3))
+def benchmark_start(lib) -> PlanStart:
+    return PlanStart(-0.9, lib.configuration_of(0.3, 0.0), start_speed(lib, 0.3))
 
 
 def wait_job(client, job_id):

@@ -17,9 +17,9 @@ from gaitcore import (
     CompassGait,
     Goal,
     LibrarySpec,
+    PlanStart,
     PrimitiveLibrary,
     Slope,
-    Start,
     __version__,
     build_library,
     find_limit_cycle,
@@ -292,7 +292,7 @@ def test_plan_equals_gaitcore_plan(library_file):
                               **{k: v for k, v in s["terrain"].items() if k != "generator"})
     c = lib.configuration_of(0.3, 0.0)
     k = np.flatnonzero((lib.start == c) & (lib.end == c) & lib.feasible)
-    start = Start(-0.9, c, float(0.5 * (lib.z_lo[k].max() + lib.z_hi[k].min())))
+    start = PlanStart(-0.9, c, float(0.5 * (lib.z_lo[k].max() + lib.z_hi[k].min())))
     ref = plan(lib, course, start, Goal(x=3.0), planner="best_first_viability",
                time_limit=s["time_limit"])
     assert body["ok"] and body["status"] == "success"

@@ -17,9 +17,9 @@ from gaitcore import (
     FootholdRules,
     Goal,
     Plan,
+    PlanStart,
     PlanStatus,
     PrimitiveLibrary,
-    Start,
 )
 from gaitcore.planning.execute import MAX_EXECUTED_STEPS
 from server.api.schemas.common import Coordinate, Pair, Request
@@ -223,7 +223,7 @@ class PlanResult(BaseModel):
                     "(backward recursion); null when unbounded or no steps")
 
     @classmethod
-    def from_core(cls, p: Plan, lib: PrimitiveLibrary, library_id: str, start: Start,
+    def from_core(cls, p: Plan, lib: PrimitiveLibrary, library_id: str, start: PlanStart,
                   goal: GoalSpec, result_id: str) -> PlanResult:
         """A plan: gaitcore.Plan's fields and per-step library data."""
         ks = p.primitives
@@ -275,7 +275,7 @@ class ExecutionResult(BaseModel):
     duration: float = Field(description="simulated time [s]")
 
     @classmethod
-    def from_core(cls, run: Execution, lib: PrimitiveLibrary, library_id: str, start: Start,
+    def from_core(cls, run: Execution, lib: PrimitiveLibrary, library_id: str, start: PlanStart,
                   goal: GoalSpec, planner: str, horizon: int | None,
                   result_id: str) -> ExecutionResult:
         """A receding-horizon execution: predicted against simulated, step by step."""
@@ -296,7 +296,7 @@ class ExecutionResult(BaseModel):
         })
 
 
-def resolved_start(lib: PrimitiveLibrary, start: Start) -> dict[str, Any]:
+def resolved_start(lib: PrimitiveLibrary, start: PlanStart) -> dict[str, Any]:
     """A start in the library's terms: its configuration's step length and height."""
     length, height = lib.configurations[start.configuration]
     return {"x": start.x, "configuration": int(start.configuration),
