@@ -6,6 +6,11 @@
    pydrake importable here), Drake's C++ ``CompassGait`` under its RK5 integrator at
    accuracy 1e-10 for the same 100 periods. Target: ≥ 50× both.
 2. The VHC-controlled HZD gait ("flat"), 100 steps: compiled vs scipy.
+   With ``--against REV`` rows 1 and 2 (compiled engine) are also timed on the sources of
+   git revision ``REV`` (exported to a temporary folder, its own numba cache, compiled
+   before timing) in the same run: the compass gait's speed before and after a change.
+2b. The five-link RABBIT: a joint PD law (6 steps, flat) and its optimised 0.75 m/s HZD
+   gait (``optimize_gait``, 50 steps from the fixed point): compiled vs scipy.
 3. A basin of 10 000 initial conditions (100 × 100 grid of post-impact rates around the
    passive cycle) × 20 steps: ``simulate_batch`` on one core and on all, against the
    fixed-step RK4 batch it replaced (its code read from this repository's history and
@@ -35,7 +40,18 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from _timing import median_seconds
 
-from gaitcore import CompassGait, Slope, from_drake, hzd_gait, simulate, simulate_batch
+from gaitcore import (
+    CompassGait,
+    JointPD,
+    Slope,
+    from_drake,
+    hzd_gait,
+    simulate,
+    simulate_batch,
+    walker_preset,
+)
+from gaitcore.vhc.hzd_controller import HZDController
+from gaitcore.vhc.optimize import GaitLimits, optimize_gait
 
 STEPS = 100
 MODEL = CompassGait.goswami()
@@ -99,6 +115,82 @@ def vhc(engine: str, gait, q0, dq0) -> None:
     assert sim.ok, sim.message
 
 
+#: A start on RABBIT's 0.75 m/s gait and a PD law that walks it six steps on flat ground.
+RABBIT_START = (np.array([1.17623637, 0.4398121, -3.08699952, 3.33014533, -0.01716519]),
+                np.array([2.93974809, -3.79116181, 1.10894159, -0.94909095, 2.91325827]))
+RABBIT_PD = JointPD((-0.36, -3.196, 3.096, -0.51), kp=(160.0, 226.0, 274.0, 464.0),
+                    kd=(49.0, 17.6, 13.8, 38.3))
+PD_STEPS, HZD_STEPS = 6, 50
+
+
+def rabbit_rows(reps: int) -> None:
+    walker = walker_preset("rabbit")
+    gait = optimize_gait(walker, speed=0.75,
+                         limits=GaitLimits(mu=0.6, min_clearance=0.1, torque_limits=150.0))
+    vc = gait.constraint
+    start = vc.state(vc.theta_plus, np.sqrt(gait.z_star))
+
+    def pd(engine: str) -> None:
+        sim = simulate(walker, *RABBIT_START, controller=RABBIT_PD, steps=PD_STEPS,
+                       sample_dt=None, engine=engine)
+        assert sim.ok, sim.message
+
+    def hzd(engine: str) -> None:
+        ctl = HZDController(walker, vc, kp=2500.0, kd=100.0, u_max=150.0)
+        sim = simulate(walker, *start, controller=ctl, steps=HZD_STEPS, sample_dt=None,
+                       engine=engine)
+        assert sim.ok, sim.message
+
+    rows = []
+    for name, fn, steps in (("joint PD", pd, PD_STEPS), ("HZD gait 0.75 m/s", hzd, HZD_STEPS)):
+        fn("compiled")
+        c = median_seconds(lambda fn=fn: fn("compiled"), repeats=reps)
+        sp = median_seconds(lambda fn=fn: fn("scipy"), repeats=3, warmup=0)
+        rows.append((name, c, sp, steps))
+    print("\n2b. Five-link RABBIT, rtol 1e-10, impacts only (baseline: scipy engine)")
+    print(f"{'case':30s} {'compiled [s]':>13s} {'steps/s':>9s} {'scipy [s]':>10s} "
+          f"{'steps/s':>9s} {'ratio':>7s}")
+    for name, c, sp, steps in rows:
+        print(f"{name + f', {steps} steps':30s} {c:13.4f} {steps / c:9.0f} {sp:10.4f} "
+              f"{steps / sp:9.0f} {sp / c:6.0f}x")
+
+
+_AGAINST = textwrap.dedent("""
+    import sys, numpy as np
+    sys.path.insert(0, sys.argv[1])
+    from _timing import median_seconds
+    from gaitcore import CompassGait, Slope, from_drake, hzd_gait, simulate
+    model, slope = CompassGait.goswami(), Slope(0.0525)
+    start = from_drake([-0.21877462, 0.32377462, 1.09286681, 0.37613459])
+    gait = hzd_gait("flat")
+    q0, dq0 = gait.initial_state()
+    def passive():
+        simulate(model, *start, terrain=slope, steps=100, rtol=1e-10, atol=1e-12,
+                 sample_dt=None, engine="compiled")
+    def vhc():
+        simulate(gait.model, q0, dq0, terrain=gait.terrain, controller=gait.controller(),
+                 steps=100, sample_dt=None, engine="compiled")
+    reps = int(sys.argv[2])
+    print(median_seconds(passive, repeats=reps), median_seconds(vhc, repeats=reps))
+""")
+
+
+def against(rev: str, reps: int) -> tuple[float, float]:
+    """Rows 1 and 2 (compiled) timed on revision ``rev``'s sources, in a subprocess."""
+    with tempfile.TemporaryDirectory() as tmp:
+        archive = subprocess.run(["git", "-C", str(ROOT), "archive", rev], check=True,
+                                 capture_output=True).stdout
+        subprocess.run(["tar", "-x", "-C", tmp], input=archive, check=True)
+        env = dict(os.environ, NUMBA_CACHE_DIR=str(Path(tmp) / "cache"), PYTHONPATH=tmp)
+        out = subprocess.run([sys.executable, "-P", "-c", _AGAINST,
+                              str(Path(__file__).resolve().parent), str(reps)],
+                             capture_output=True, text=True, env=env, cwd=tmp, timeout=3600)
+        if out.returncode != 0:
+            raise RuntimeError(out.stderr.strip().splitlines()[-1])
+        passive_s, vhc_s = map(float, out.stdout.split())
+    return passive_s, vhc_s
+
+
 def old_batch() -> types.ModuleType:
     """The fixed-step RK4 batch as it was before the compiled simulator replaced it."""
     path = "gaitcore/hybrid/batch_dynamics.py"
@@ -152,8 +244,15 @@ def main() -> None:
     parser.add_argument("--quick", action="store_true")
     parser.add_argument("--drake-python", default=None,
                         help="a Python interpreter with pydrake (a separate environment)")
+    parser.add_argument("--against", default=None, metavar="REV",
+                        help="also time rows 1 and 2 on this git revision's sources")
+    parser.add_argument("--only", default=None, choices=("compass", "rabbit"),
+                        help="run only rows 1–2 (with --against) or only row 2b")
     args = parser.parse_args()
     reps = 3 if args.quick else 7
+    if args.only == "rabbit":
+        rabbit_rows(reps)
+        return
     passive("compiled")  # load the kernels before timing
     compiled = median_seconds(lambda: passive("compiled"), repeats=reps)
     scipy_s = median_seconds(lambda: passive("scipy"), repeats=3)
@@ -174,8 +273,14 @@ def main() -> None:
     table(f"2. VHC-controlled HZD gait 'flat', {STEPS} steps (baseline: scipy engine)",
           [("simulate, compiled engine", vc, STEPS), ("simulate, scipy engine", vs, STEPS)], vs)
     print(f"   compiled vs scipy: {vs / vc:.0f}x")
-    print("\n   five-link walker under joint PD: skipped (no five-link walker model in "
-          "gaitcore yet)")
+    if args.against:
+        old_p, old_v = against(args.against, reps)
+        print(f"\n   compass gait, compiled engine, this tree vs {args.against}: passive "
+              f"{compiled:.4f} s vs {old_p:.4f} s ({old_p / compiled:.2f}x), VHC {vc:.4f} s "
+              f"vs {old_v:.4f} s ({old_v / vc:.2f}x)")
+    if args.only == "compass":
+        return
+    rabbit_rows(reps)
 
     side = 30 if args.quick else 100
     q, dq = basin_states(side)

@@ -43,9 +43,10 @@ def cache_dirs(here: Path) -> list[Path]:
     """Where numba keeps these modules' cache: next to the sources, and under
     ``NUMBA_CACHE_DIR`` when that is set."""
     dirs = [here / "__pycache__"]
-    if config.CACHE_DIR:
+    cache_dir = getattr(config, "CACHE_DIR", "")
+    if cache_dir:
         sub = UserProvidedCacheLocator.get_suitable_cache_subpath(str(here / "kernel.py"))
-        dirs.append(Path(config.CACHE_DIR) / sub)
+        dirs.append(Path(cache_dir) / sub)
     return dirs
 
 

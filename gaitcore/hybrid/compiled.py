@@ -52,9 +52,9 @@ def can_compile(model: object, terrain: Terrain, controller: object,
     if not isinstance(model, Walker) or model.mirror is None:
         return False
     if type(controller).__name__ == "HZDController":
-        return controller.walker is model  # type: ignore[union-attr]
+        return getattr(controller, "walker", None) is model
     if type(controller).__name__ == "JointPD":
-        return controller.size in (1, len(model.actuated))  # type: ignore[union-attr]
+        return getattr(controller, "size", 0) in (1, len(model.actuated))
     return controller is None
 
 
@@ -132,7 +132,7 @@ def simulate_compiled(model: CompassGait | Walker, q0: np.ndarray, dq0: np.ndarr
                                            t_max, foot, rule, rtol, atol, sample_dt, on_step)
     status = WalkStatus(_STATUS_ORDER[code])
     n, m = q0.size, n_motors(model)
-    records = []
+    records: list[StepRecord] = []
     done = rec[~np.isnan(rec[:, 0])]
     pre, post = done[:, 5:5 + 2 * n], done[:, 5 + 2 * n:5 + 4 * n]
     if done.size:

@@ -81,7 +81,7 @@ class JointPD:
             if values[name] is None:
                 raise ValueError(f"{name} must be a finite number (or a sequence of them), "
                                  f"got {getattr(self, name)!r}")
-        if min(values["kp"]) < 0.0 or min(values["kd"]) < 0.0:
+        if min(values["kp"] or ()) < 0.0 or min(values["kd"] or ()) < 0.0:
             raise ValueError(f"kp and kd must be ≥ 0, got {self.kp}, {self.kd}")
         if self.u_max is not None:
             values["u_max"] = _numbers(self.u_max)

@@ -1,15 +1,19 @@
 """Hybrid simulation: continuous swing phases joined by foot strikes.
 
-A controller is any callable ``u(t, q, dq) -> float`` (hip torque [N·m]); ``None`` is the
-passive walker. If the controller has a method ``on_step(index, t, q, dq)``, it is called
-at the start of every step, so a controller can switch constraints per step.
+The walker is a :class:`~gaitcore.model.compass.CompassGait` (its closed forms) or any
+:class:`~gaitcore.model.walker.Walker` (the model kernels; docs/theory.md §16). A
+controller is any callable ``u(t, q, dq)`` returning the motor torques [N·m] (a number
+for the compass's hip, ``m`` numbers for ``m`` motors); ``None`` is the passive walker.
+If the controller has a method ``on_step(index, t, q, dq)``, it is called at the start
+of every step, so a controller can switch constraints per step.
 
 Two engines integrate the same hybrid system with the same method (DOP853, the same step
 control, events and display grid; a test holds them together to 1e-8):
 
 - ``"compiled"``: one numba kernel walks every step (:mod:`gaitcore.hybrid.kernel`),
   about a hundred times faster. It runs the passive walker, the
-  :class:`~gaitcore.vhc.controller.ConstraintController` and
+  :class:`~gaitcore.vhc.controller.ConstraintController` (compass gait),
+  :class:`~gaitcore.vhc.hzd_controller.HZDController` (any walker) and
   :class:`~gaitcore.hybrid.controllers.JointPD` laws on every terrain class of
   :mod:`gaitcore.terrain.profiles`.
 - ``"scipy"``: ``solve_ivp`` with a Python right-hand side: any ``solve_ivp`` method and
@@ -25,6 +29,7 @@ Every way a run can end is a :class:`WalkStatus` with a message, never an except
 from __future__ import annotations
 
 import enum
+import functools
 import math
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -245,14 +250,14 @@ def simulate(model: CompassGait | Walker, q0: np.ndarray, dq0: np.ndarray, *,
     status, message = WalkStatus.STEPS_DONE, f"completed {steps} steps"
     for k in range(steps):
         if hasattr(controller, "on_step"):
-            controller.on_step(k, t, q, dq)
+            controller.on_step(k, t, q, dq)  # type: ignore[union-attr]
         if on_step is not None and on_step(k, t, q, dq) is False:
             status, message = WalkStatus.STOPPED, f"stopped at the start of step {k}"
             break
         ends = SwingEvents(model, terrain, foot, rule, u_of)
         end = integrate_swing(rhs, t, t_max, np.concatenate([q, dq]), ends,
                               dict(method=method, rtol=rtol, atol=atol), sample_dt,
-                              lambda ts, ys, k=k, foot=foot: log.add(ts, ys, k, foot))
+                              functools.partial(log.add, k=k, foot=foot))
         if end.which == FAILED:
             status, message = WalkStatus.INTEGRATION_FAILED, f"step {k}: {end.message}"
             break

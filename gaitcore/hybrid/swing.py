@@ -87,11 +87,12 @@ class SwingEvents:
     def __init__(self, model: CompassGait | Walker, terrain: Terrain, foot: np.ndarray,
                  rule: GuardRule, u_of: Callable | None = None):
         self.foot, self.terrain, self.rule, self.u_of = foot, terrain, rule, u_of
-        self.walker = model if isinstance(model, Walker) else None
-        self.l = model.leg_length if self.walker is None else leg_length(model)
-        if self.walker is not None:
-            self._data = model.kernel_data()
-        self._lifting = as_walker(model) if rule.lift_off(model) else None
+        self.walker: Walker | None = None
+        if isinstance(model, Walker):
+            self.walker, self.l, self._data = model, leg_length(model), model.kernel_data()
+        else:
+            self.l = model.leg_length
+        self._lifting: Walker | None = as_walker(model) if rule.lift_off(model) else None
         if self._lifting is not None:
             self._lift_data = self._lifting.kernel_data()
             self._lift_normal = np.asarray(terrain.normal(foot[0]), dtype=float)
@@ -101,7 +102,7 @@ class SwingEvents:
 
     def _point(self, x: np.ndarray, which: str) -> tuple[float, float, float, float]:
         """World position and velocity of the swing foot or the hip (a general walker)."""
-        d, n = self._data, self.walker.n
+        d, n = self._data, self._data.parent.size
         link, px, py = ((d.swing_link, d.swing_px, d.swing_py) if which == "swing"
                         else (d.hip_link, d.hip_px, d.hip_py))
         mx, my, vx, vy = point_state(d.parent, d.geom, x[:n], x[n:], link, px, py)
@@ -171,6 +172,7 @@ class SwingEvents:
         """The ground's normal force on the stance foot over the walker's weight (negative:
         the foot lifts off), from the model kernel's ``stance_force`` under the law's torques."""
         w, d = self._lifting, self._lift_data
+        assert w is not None
         n, m = w.n, len(w.actuated)
         u = np.zeros(m) if self.u_of is None else np.broadcast_to(
             np.asarray(self.u_of(t, x[:n], x[n:]), dtype=float).reshape(-1), (m,))
@@ -298,7 +300,7 @@ def _dip_event(ends: SwingEvents):
     the foot passes the guard line, and one at every dip towards the ground)."""
     def dip(t: float, x: np.ndarray) -> float:
         return ends.guard_rate(x)
-    dip.terminal, dip.direction = False, 1.0
+    dip.terminal, dip.direction = False, 1.0  # type: ignore[attr-defined]
     return dip
 
 

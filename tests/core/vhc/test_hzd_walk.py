@@ -196,3 +196,33 @@ def test_simulated_torques_and_ground_reaction_match_the_closed_form(gaits, name
     weight = walker.total_mass * walker.gravity
     assert np.max(np.abs(sim.ground_reaction[keep, 1] - fn[keep])) <= 1e-5 * weight
     assert np.max(np.abs(sim.ground_reaction[keep, 0] - ft[keep])) <= 1e-5 * weight
+
+
+@pytest.mark.parametrize("name", ["three_link", "rabbit"])
+def test_constraint_switching_step_by_step_is_the_same_in_both_engines(gaits, name):
+    # One constraint per step (the optimum, then two variants, then the last held): the
+    # compiled kernel switches rows itself, the scipy engine through on_step, and the
+    # stepped kernel (with an on_step hook) one call per step. Records to 1e-8.
+    walker, vc = gaits[name]
+    seq = variants(walker, vc)
+    z0 = hzd_fixed_point(hybrid_zero_dynamics(walker, vc), hzd_impact_factor(walker, vc)).z_star
+    q0, dq0 = vc.state(vc.theta_plus, np.sqrt(z0))
+    sims = []
+    for engine, hook in (("compiled", None), ("scipy", None), ("compiled", lambda *a: None)):
+        ctrl = HZDController(walker, seq, kp=2500.0, kd=100.0, u_max=300.0)
+        sims.append(simulate(walker, q0, dq0, controller=ctrl, steps=4, engine=engine,
+                             rule=RULES[name], on_step=hook, sample_dt=0.01))
+    first = sims[0]
+    assert first.ok, first.message
+    for other in sims[1:]:
+        assert other.status is first.status and other.message == first.message
+        for a, b in zip(first.steps, other.steps, strict=True):
+            np.testing.assert_allclose(a.q_pre, b.q_pre, rtol=0, atol=1e-8)
+            np.testing.assert_allclose(a.dq_post, b.dq_post, rtol=0, atol=1e-8)
+        np.testing.assert_allclose(first.outputs, other.outputs, rtol=0, atol=1e-8)
+    # Each step tracks its own constraint: the variants share the optimum's first two
+    # Bézier columns (impact invariance), so every step stays on its own manifold
+    # (outputs 1e-8), which in step 1 is not the optimum's (a moved inner column).
+    one = first.step == 1
+    assert np.max(np.abs(first.outputs)) <= 1e-8
+    assert np.abs(vc.output(first.q[one], first.dq[one])[0]).max() > 1e-3
