@@ -279,7 +279,8 @@ def torque(mp, cf, row: int, x) -> float:
 
 
 @njit(cache=True, error_model="numpy")
-def _hzd(mp, cf, row: int, x, parent, geom, act, out) -> None:
+def hzd_row(mp, cf, row: int):
+    """``(H₀, c, a, d1, d2, linear, θ⁺, θ⁻)`` of constraint ``row`` (views into ``cf``)."""
     n, m = int(mp[wk.N]), int(mp[wk.M])
     o = _HEAD + m + row * int(cf[8])
     na, n1, n2 = int(cf[o + 3]), int(cf[o + 4]), int(cf[o + 5])
@@ -294,8 +295,15 @@ def _hzd(mp, cf, row: int, x, parent, geom, act, out) -> None:
     o += m * n1
     d2 = cf[o:o + m * n2].reshape((m, n2))
     r = _HEAD + m + row * int(cf[8])
-    u = hzd_torque(parent, geom, mp[wk.GRAVITY], act, h0, c, a, d1, d2, cf[r] != 0.0,
-                   cf[r + 1], cf[r + 2], cf[4], cf[5], cf[_HEAD:_HEAD + m], x[:n], x[n:])
+    return h0, c, a, d1, d2, cf[r] != 0.0, cf[r + 1], cf[r + 2]
+
+
+@njit(cache=True, error_model="numpy")
+def _hzd(mp, cf, row: int, x, parent, geom, act, out) -> None:
+    n, m = int(mp[wk.N]), int(mp[wk.M])
+    h0, c, a, d1, d2, linear, tp, tm = hzd_row(mp, cf, row)
+    u = hzd_torque(parent, geom, mp[wk.GRAVITY], act, h0, c, a, d1, d2, linear, tp, tm,
+                   cf[4], cf[5], cf[_HEAD:_HEAD + m], x[:n], x[n:])
     out[:m] = u
 
 

@@ -24,7 +24,9 @@ from scipy.integrate._ivp import dop853_coefficients as _dop
 
 from gaitcore.hybrid import walker_kernel as wk
 from gaitcore.hybrid.compass_kernel import KIND, accelerations
-from gaitcore.hybrid.controllers import general_torques, torque
+from gaitcore.hybrid.controllers import _HEAD as _CF_HEAD
+from gaitcore.hybrid.controllers import HZD, general_torques, hzd_row, torque
+from gaitcore.vhc.hzd_kernel import decoupled
 
 N_STAGES = _dop.N_STAGES  # 12
 N_EXTENDED = _dop.N_STAGES_EXTENDED  # 16
@@ -41,7 +43,31 @@ EPS = float(np.finfo(float).eps)
 
 
 @njit(cache=True, error_model="numpy")
+def _hzd_field(mp, cf, row: int, x, out) -> None:
+    """The swing field under the HZD law: ``M`` and ``h`` once, and the law's own
+    ``[M⁻¹h, M⁻¹B]`` for ``q̈ = M⁻¹B u − M⁻¹h``."""
+    n, m = int(mp[wk.N]), int(mp[wk.M])
+    parent, geom, act, _b = wk.links(mp)
+    q, dq = x[:n], x[n:]
+    _theta, origin = wk.mk.frames(parent, geom, q)
+    com = wk.mk._coms(parent, geom, _theta, origin)
+    mass = wk.mk._mass_matrix(parent, geom, origin, com)
+    hb = wk.mk._bias(parent, geom, mp[wk.GRAVITY], dq, origin, com)
+    h0, c, a, d1, d2, linear, tp, tm = hzd_row(mp, cf, row)
+    u, sol = decoupled(mass, hb, act, h0, c, a, d1, d2, linear, tp, tm, cf[4], cf[5],
+                       cf[_CF_HEAD:_CF_HEAD + m], q, dq)
+    for i in range(n):
+        acc = -sol[i, 0]
+        for j in range(m):
+            acc += sol[i, j + 1] * u[j]
+        out[i], out[n + i] = x[n + i], acc
+
+
+@njit(cache=True, error_model="numpy")
 def _general_field(mp, cf, row: int, x, out) -> None:
+    if cf[0] == HZD:
+        _hzd_field(mp, cf, row, x, out)
+        return
     n = int(mp[wk.N])
     parent, geom, act, bmat = wk.links(mp)
     u = np.empty(act.size)

@@ -15,12 +15,15 @@ point, from the model kernels; its numpy twin is
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 from numba import njit
 
 from gaitcore.model.kernels import (
     bias,
     energy,
+    gauss_solve,
     gravity_vector,
     mass_matrix,
     point_state,
@@ -30,11 +33,15 @@ from gaitcore.model.kernels import (
 
 @njit(cache=True, error_model="numpy")
 def _casteljau(row, t: float) -> float:
-    b = row.copy()
-    for k in range(b.size - 1, 0, -1):
-        for i in range(k):
-            b[i] = (1.0 - t) * b[i] + t * b[i + 1]
-    return b[0]
+    """``Σ_k C(M, k) (1 − t)^(M−k) t^k row[k]``, summed without a work array."""
+    big_m = row.size - 1
+    s = 1.0 - t
+    total, coef, tk = 0.0, 1.0, 1.0
+    for k in range(big_m + 1):
+        total += coef * tk * s ** (big_m - k) * row[k]
+        coef = coef * (big_m - k) / (k + 1)
+        tk *= t
+    return total
 
 
 @njit(cache=True, error_model="numpy")
@@ -58,13 +65,41 @@ def desired(a, d1, d2, linear: bool, theta_plus: float, theta_minus: float, thet
 
 
 @njit(cache=True, error_model="numpy")
-def hzd_torque(parent, geom, gravity: float, act, h0, c, a, d1, d2, linear: bool,
-               theta_plus: float, theta_minus: float, kp: float, kd: float, u_max, q, dq):
-    """Saturated feedback-linearising torques ``float64[m]`` at state ``(q, q̇)``.
+def _cholesky_solve_columns(a, b) -> None:
+    """``b ← a⁻¹ b`` for symmetric positive definite ``a`` (n×n) and every column of ``b``;
+    NaN where ``a`` is not positive definite (one factorisation for all columns)."""
+    n = a.shape[0]
+    low = np.zeros((n, n))
+    for j in range(n):
+        s = a[j, j]
+        for k in range(j):
+            s -= low[j, k] * low[j, k]
+        low[j, j] = math.sqrt(s) if s > 0.0 else np.nan
+        for i in range(j + 1, n):
+            t = a[i, j]
+            for k in range(j):
+                t -= low[i, k] * low[j, k]
+            low[i, j] = t / low[j, j]
+    for col in range(b.shape[1]):
+        for i in range(n):
+            t = b[i, col]
+            for k in range(i):
+                t -= low[i, k] * b[k, col]
+            b[i, col] = t / low[i, i]
+        for i in range(n - 1, -1, -1):
+            t = b[i, col]
+            for k in range(i + 1, n):
+                t -= low[k, i] * b[k, col]
+            b[i, col] = t / low[i, i]
 
-    ``act[j]`` is the coordinate motor ``j`` drives; ``u_max[j]`` its limit (``inf``: none).
-    A singular decoupling matrix gives zero torque (no torque can steer ``y`` there).
-    """
+
+@njit(cache=True, error_model="numpy")
+def decoupled(mass, hb, act, h0, c, a, d1, d2, linear: bool, theta_plus: float,
+              theta_minus: float, kp: float, kd: float, u_max, q, dq):
+    """The saturated torques ``u`` (``float64[m]``) from ``M`` and ``h`` at ``(q, q̇)``,
+    and ``[M⁻¹h, M⁻¹B]`` (``float64[n, m + 1]``), so that ``q̈ = M⁻¹B u − M⁻¹h`` costs the
+    caller no second solve. Plain loops and Cholesky (``M`` is positive definite): the
+    law runs in the integrator's inner loop, where LAPACK's call overhead dominates."""
     n, m = q.size, act.size
     theta = 0.0
     rate = 0.0
@@ -72,30 +107,47 @@ def hzd_torque(parent, geom, gravity: float, act, h0, c, a, d1, d2, linear: bool
         theta += c[k] * q[k]
         rate += c[k] * dq[k]
     h, dh, ddh = desired(a, d1, d2, linear, theta_plus, theta_minus, theta)
-    jac = h0.copy()
-    for i in range(m):
-        for k in range(n):
-            jac[i, k] -= dh[i] * c[k]
-    mass = mass_matrix(parent, geom, q)
-    rhs = np.empty((n, m + 1))
-    rhs[:, 0] = bias(parent, geom, gravity, q, dq)
-    rhs[:, 1:] = 0.0
+    sol = np.zeros((n, m + 1))
+    sol[:, 0] = hb
     for j in range(m):
-        rhs[act[j], j + 1] = 1.0
-    sol = np.linalg.solve(mass, rhs)  # [M⁻¹h, M⁻¹B]
-    js = jac @ sol
-    gain = js[:, 1:]
-    y = h0 @ q - h
-    dy = jac @ dq
+        sol[act[j], j + 1] = 1.0
+    _cholesky_solve_columns(mass, sol)
+    gain = np.empty((m, m))
     v = np.empty(m)
     for i in range(m):
-        v[i] = -kp * y[i] - kd * dy[i] + js[i, 0] + ddh[i] * rate * rate
-    u = np.zeros(m)
-    if np.all(np.isfinite(gain)) and abs(np.linalg.det(gain)) > 1e-300:
-        u = np.linalg.solve(gain, v)
+        js0, y, dy = 0.0, -h[i], 0.0
+        for k in range(n):
+            jik = h0[i, k] - dh[i] * c[k]
+            js0 += jik * sol[k, 0]
+            y += h0[i, k] * q[k]
+            dy += jik * dq[k]
+        for j in range(m):
+            acc = 0.0
+            for k in range(n):
+                acc += (h0[i, k] - dh[i] * c[k]) * sol[k, j + 1]
+            gain[i, j] = acc
+        v[i] = -kp * y - kd * dy + js0 + ddh[i] * rate * rate
+    u = gauss_solve(gain, v)
+    ok = True
     for j in range(m):
-        u[j] = min(u_max[j], max(-u_max[j], u[j]))
-    return u
+        ok = ok and math.isfinite(u[j])
+    for j in range(m):
+        u[j] = min(u_max[j], max(-u_max[j], u[j] if ok else 0.0))
+    return u, sol
+
+
+@njit(cache=True, error_model="numpy")
+def hzd_torque(parent, geom, gravity: float, act, h0, c, a, d1, d2, linear: bool,
+               theta_plus: float, theta_minus: float, kp: float, kd: float, u_max, q, dq):
+    """Saturated feedback-linearising torques ``float64[m]`` at state ``(q, q̇)``.
+
+    ``act[j]`` is the coordinate motor ``j`` drives; ``u_max[j]`` its limit (``inf``: none).
+    A singular decoupling matrix gives zero torque (no torque can steer ``y`` there).
+    """
+    mass = mass_matrix(parent, geom, q)
+    hb = bias(parent, geom, gravity, q, dq)
+    return decoupled(mass, hb, act, h0, c, a, d1, d2, linear, theta_plus, theta_minus, kp,
+                     kd, u_max, q, dq)[0]
 
 
 @njit(cache=True, error_model="numpy")
