@@ -3,9 +3,10 @@
 ``u = (J M⁻¹ B)⁻¹ (v + J M⁻¹ h + h_d'' (c q̇)²)``, ``v = −k_p y − k_d ẏ``, clipped to each
 motor's limit (docs/theory.md §13.5, [WGC07 §5.1]). It is callable as ``u(t, q, dq)``
 (a vector of ``m`` torques) and switches constraint per step through ``on_step``, like
-:class:`~gaitcore.vhc.controller.ConstraintController`. The torque is evaluated by the
-compiled kernel :func:`~gaitcore.vhc.hzd_kernel.hzd_torque`; :meth:`reference_torque` is
-its numpy twin.
+:class:`~gaitcore.vhc.controller.ConstraintController`; :func:`gaitcore.simulate` runs it
+inside its compiled kernel (the same law, from the arrays it hands the kernel). The
+torque is evaluated by the compiled kernel :func:`~gaitcore.vhc.hzd_kernel.hzd_torque`;
+:meth:`reference_torque` is its numpy twin.
 """
 
 from __future__ import annotations
@@ -86,9 +87,9 @@ class HZDController:
         """The ``m`` motor torques [N·m] at state ``(q, q̇)``."""
         k = min(self.index, len(self.constraints) - 1)
         d = self._data
-        return hzd_torque(d.parent, d.geom, d.gravity, d.actuated, *self._arrays[k],
-                          self.kp, self.kd, self.u_max, np.asarray(q, dtype=float),
-                          np.asarray(dq, dtype=float))
+        return hzd_torque(d.parent, d.geom, d.gravity, d.actuated,  # type: ignore[call-arg]
+                          *self._arrays[k], self.kp, self.kd, self.u_max,
+                          np.asarray(q, dtype=float), np.asarray(dq, dtype=float))
 
     def reference_torque(self, q: np.ndarray, dq: np.ndarray) -> np.ndarray:
         """The same law in numpy (the kernel's twin, for tests)."""
