@@ -52,14 +52,14 @@ def can_compile(model: object, terrain: Terrain, controller: object,
         if type(controller).__name__ == "ConstraintController":
             # its law is the compass's closed form, which the lift-off check's general
             # walker does not carry
-            return controller.model == model and not rule.lift_off(model)  # type: ignore
+            return controller.model == model and not rule.lift_off(model)  # type: ignore[attr-defined]  # checked by name above
         return True
     if not isinstance(model, Walker) or model.mirror is None:
         return False
     if type(controller).__name__ == "HZDController":
-        return controller.walker is model  # type: ignore[union-attr]
+        return getattr(controller, "walker", None) is model
     if type(controller).__name__ == "JointPD":
-        return controller.size in (1, len(model.actuated))  # type: ignore[union-attr]
+        return getattr(controller, "size", 0) in (1, len(model.actuated))
     return controller is None
 
 

@@ -81,7 +81,7 @@ class JointPD:
             if values[name] is None:
                 raise ValueError(f"{name} must be a finite number (or a sequence of them), "
                                  f"got {getattr(self, name)!r}")
-        if min(values["kp"]) < 0.0 or min(values["kd"]) < 0.0:
+        if min(values["kp"] or ()) < 0.0 or min(values["kd"] or ()) < 0.0:
             raise ValueError(f"kp and kd must be ≥ 0, got {self.kp}, {self.kd}")
         if self.u_max is not None:
             values["u_max"] = _numbers(self.u_max)
@@ -130,9 +130,9 @@ class JointPD:
     def __call__(self, t: float, q: np.ndarray, dq: np.ndarray) -> float | np.ndarray:
         if not self.scalar:
             return self.torques(q, dq, tuple(range(1, self.size + 1)))
-        u = self.kp * (self.target - float(q[1])) - self.kd * float(dq[1])  # type: ignore
+        u = self.kp * (self.target - float(q[1])) - self.kd * float(dq[1])  # type: ignore[operator]  # scalar gains here (self.scalar)
         if self.u_max is not None:
-            u = min(self.u_max, max(-self.u_max, u))  # type: ignore
+            u = min(self.u_max, max(-self.u_max, u))  # type: ignore[operator]  # scalar here
         return u
 
 
@@ -279,7 +279,8 @@ def torque(mp, cf, row: int, x) -> float:
 
 
 @njit(cache=True, error_model="numpy")
-def _hzd(mp, cf, row: int, x, parent, geom, act, out) -> None:
+def hzd_row(mp, cf, row: int):
+    """``(H₀, c, a, d1, d2, linear, θ⁺, θ⁻)`` of constraint ``row`` (views into ``cf``)."""
     n, m = int(mp[wk.N]), int(mp[wk.M])
     o = _HEAD + m + row * int(cf[8])
     na, n1, n2 = int(cf[o + 3]), int(cf[o + 4]), int(cf[o + 5])
@@ -294,8 +295,15 @@ def _hzd(mp, cf, row: int, x, parent, geom, act, out) -> None:
     o += m * n1
     d2 = cf[o:o + m * n2].reshape((m, n2))
     r = _HEAD + m + row * int(cf[8])
-    u = hzd_torque(parent, geom, mp[wk.GRAVITY], act, h0, c, a, d1, d2, cf[r] != 0.0,
-                   cf[r + 1], cf[r + 2], cf[4], cf[5], cf[_HEAD:_HEAD + m], x[:n], x[n:])
+    return h0, c, a, d1, d2, cf[r] != 0.0, cf[r + 1], cf[r + 2]
+
+
+@njit(cache=True, error_model="numpy")
+def _hzd(mp, cf, row: int, x, parent, geom, act, out) -> None:
+    n, m = int(mp[wk.N]), int(mp[wk.M])
+    h0, c, a, d1, d2, linear, tp, tm = hzd_row(mp, cf, row)
+    u = hzd_torque(parent, geom, mp[wk.GRAVITY], act, h0, c, a, d1, d2, linear, tp, tm,
+                   cf[4], cf[5], cf[_HEAD:_HEAD + m], x[:n], x[n:])
     out[:m] = u
 
 

@@ -1,15 +1,19 @@
 """Hybrid simulation: continuous swing phases joined by foot strikes.
 
-A controller is any callable ``u(t, q, dq) -> float`` (hip torque [N·m]); ``None`` is the
-passive walker. If the controller has a method ``on_step(index, t, q, dq)``, it is called
-at the start of every step, so a controller can switch constraints per step.
+The walker is a :class:`~gaitcore.model.compass.CompassGait` (its closed forms) or any
+:class:`~gaitcore.model.walker.Walker` (the model kernels; docs/theory.md §16). A
+controller is any callable ``u(t, q, dq)`` returning the motor torques [N·m] (a number
+for the compass's hip, ``m`` numbers for ``m`` motors); ``None`` is the passive walker.
+If the controller has a method ``on_step(index, t, q, dq)``, it is called at the start
+of every step, so a controller can switch constraints per step.
 
 Two engines integrate the same hybrid system with the same method (DOP853, the same step
 control, events and display grid; a test holds them together to 1e-8):
 
 - ``"compiled"``: one numba kernel walks every step (:mod:`gaitcore.hybrid.kernel`),
   about a hundred times faster. It runs the passive walker, the
-  :class:`~gaitcore.vhc.controller.ConstraintController` and
+  :class:`~gaitcore.vhc.controller.ConstraintController` (compass gait),
+  :class:`~gaitcore.vhc.hzd_controller.HZDController` (any walker) and
   :class:`~gaitcore.hybrid.controllers.JointPD` laws on every terrain class of
   :mod:`gaitcore.terrain.profiles`.
 - ``"scipy"``: ``solve_ivp`` with a Python right-hand side: any ``solve_ivp`` method and
