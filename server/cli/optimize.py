@@ -18,10 +18,10 @@ from typing import Any
 from pydantic import ValidationError
 
 from gaitcore import optimize_gait
-from server.api.convert_gaits import optimize_output, optimize_result
-from server.api.schemas.gaits import MAX_ITER, OptimizeRequest
+from server.api.schemas.gaits import MAX_ITER, OptimizeRequest, OptimizeResult
 from server.api.schemas.walker import build_walker
 from server.cli.output import FORMATS, output_format, status, to_json, write
+from server.compute.tasks.gaits import gait_output
 
 #: Largest --request file read [bytes] (a URDF inside it included).
 MAX_REQUEST_BYTES = 1 << 20
@@ -89,12 +89,12 @@ def _run(args: argparse.Namespace) -> int:
             status("optimize", "running", f"{done} iterations")
 
     gait = optimize_gait(walker, callback=progress, **options)
-    result = optimize_result(gait, walker.name, request.cost, "",
+    result = OptimizeResult.from_core(gait, walker.name, request.cost, "",
                              request.model_dump(mode="json"))
     status("optimize", result.status, result.reason)
     fmt = output_format(args.format, args.output)
     if fmt == "csv":
-        write(optimize_output(result).csv(), args.output)
+        write(gait_output(result).csv(), args.output)
     else:
         body = result.model_dump(mode="json")
         body.pop("result_id")

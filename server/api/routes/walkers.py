@@ -13,7 +13,8 @@ from typing import Annotated
 from fastapi import APIRouter, Body, Response
 
 from server.api.errors import InputError, error_responses
-from server.api.schemas.walker import DescribeRequest, WalkerDescription
+from server.api.schemas.walker import DescribeRequest
+from server.api.schemas.walker_description import WalkerDescription
 from server.services import ServicesDep
 
 router = APIRouter(prefix="/walkers", tags=["walkers"])

@@ -12,9 +12,10 @@ from __future__ import annotations
 import math
 from typing import Any, Literal
 
+import numpy as np
 from pydantic import BaseModel, Field, model_validator
 
-from gaitcore import GaitLimits
+from gaitcore import GaitLimits, OptimalGait
 from gaitcore.vhc.optimize import COSTS
 from server.api.schemas.common import Request
 from server.api.schemas.jobs import TimeLimit
@@ -99,6 +100,10 @@ class GaitConstraint(BaseModel):
                                                         "coefficients [rad]")
 
 
+def _number(v: float) -> float | None:
+    return float(v) if math.isfinite(v) else None
+
+
 class OptimizeResult(BaseModel):
     """The optimiser's answer: a gait, or the status and reason why there is none."""
 
@@ -122,3 +127,27 @@ class OptimizeResult(BaseModel):
     optimizer_message: str
     constraint: GaitConstraint | None
     request: dict[str, object] | None = Field(description="the request, to reproduce it")
+
+    @classmethod
+    def from_core(cls, gait: OptimalGait, walker_name: str, cost: str, result_id: str,
+                  request: dict[str, Any] | None) -> OptimizeResult:
+        """The result of :func:`gaitcore.optimize_gait` (non-finite numbers as null)."""
+        vc = gait.constraint
+        constraint = None if vc is None else GaitConstraint(
+            H0=np.asarray(vc.H0).tolist(), c=np.asarray(vc.c).tolist(),
+            theta_plus=float(vc.theta_plus), theta_minus=float(vc.theta_minus),
+            degree=int(np.asarray(vc.coefficients).shape[1] - 1),
+            coefficients=np.asarray(vc.coefficients).tolist())
+        # The status and cost names are the core's strings; the result's Literals check them.
+        status: Any = gait.status.value
+        cost_name: Any = cost
+        return cls(
+            result_id=result_id, status=status, reason=gait.reason,
+            walker=walker_name, cost_name=cost_name, cost=_number(gait.cost),
+            cost_unit=COST_UNITS[cost], speed=_number(gait.speed),
+            step_length=_number(gait.step_length), period=_number(gait.period),
+            z_star=_number(gait.z_star), multiplier=_number(gait.multiplier),
+            binding=list(gait.binding),
+            violations={k: float(v) for k, v in gait.violations.items()},
+            iterations=gait.iterations, evaluations=gait.evaluations,
+            optimizer_message=gait.optimizer_message, constraint=constraint, request=request)

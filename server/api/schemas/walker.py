@@ -15,7 +15,7 @@ from __future__ import annotations
 
 from typing import Annotated, Any, Literal, TypeVar
 
-from pydantic import BaseModel, Discriminator, Field, Tag, model_validator
+from pydantic import Discriminator, Field, Tag, model_validator
 
 from gaitcore import CompassGait, Link, Walker, as_walker, load_urdf, walker_preset
 from server.api.schemas.common import Angle, ModelParameters, Request
@@ -210,72 +210,6 @@ def walker_form(walker: Walker) -> LinksWalker:
         kind="links", name=walker.name, links=links, points=points, gravity=walker.gravity,
         mirror=None if walker.mirror is None else list(walker.mirror),
         mirror_offset=None if walker.mirror_offset is None else list(walker.mirror_offset))
-
-
-class Parameter(BaseModel):
-    """One number of a walker's ``links`` form, with its unit and bounds."""
-
-    path: str = Field(description="where in the form, e.g. 'links[2].mass'",
-                      examples=["links[2].mass"])
-    value: float | None
-    unit: str
-    minimum: float | None = Field(description="lower bound; null: none")
-    exclusive_minimum: bool = Field(False, description="the value must exceed minimum")
-    maximum: float | None = Field(description="inclusive upper bound; null: none")
-    description: str = Field(description="which number, e.g. 'torso mass'")
-    meaning: str = Field(description="what it is (the field's description)")
-
-
-class Segment(BaseModel):
-    link: int
-    label: str = Field(description="what the far end is: a child's joint or a named point")
-    side: Literal["stance", "swing", "body"] = Field(
-        description="stance or swing side (links a foot strike swaps), or the body (torso, "
-                    "hip; every link of a walker without mirror data)")
-    start: tuple[float, float] = Field(description="world [m]")
-    end: tuple[float, float] = Field(description="world [m]")
-
-
-class Joint(BaseModel):
-    link: int
-    name: str
-    position: tuple[float, float] = Field(description="world [m]")
-    actuated: bool
-    torque_limit: float | None = Field(description="[N·m]; null: none")
-
-
-class Mass(BaseModel):
-    link: int
-    name: str
-    mass: float = Field(description="[kg]")
-    inertia: float = Field(description="about the centre of mass [kg·m²]")
-    position: tuple[float, float] = Field(description="world centre of mass [m]")
-
-
-class WalkerDescription(BaseModel):
-    """A walker's structure, parameters and its drawing at a posture (world frame, x
-    forward, y up, the stance foot at the origin)."""
-
-    name: str
-    preset: str | None = Field(description="the preset's name, for a preset")
-    description: str
-    n: int = Field(description="coordinates (= links)")
-    actuated: list[str] = Field(description="the motors' joint names, in input order")
-    total_mass: float = Field(description="[kg]")
-    gravity: float = Field(description="[m/s²]")
-    height: float = Field(description="highest point of the drawing above the stance "
-                                      "foot [m]")
-    can_walk: bool = Field(description="has mirror data: a foot strike can relabel it")
-    posture: list[float] = Field(description="the drawing's configuration q [rad]")
-    posture_source: str = Field(description="'stride' (both feet on the ground, apart, close "
-                                            "to standing upright), 'standing', 'given' or "
-                                            "'zero' (the coordinates' zero, root upright)")
-    segments: list[Segment]
-    joints: list[Joint]
-    masses: list[Mass]
-    points: dict[str, tuple[float, float]] = Field(description="named points, world [m]")
-    parameters: list[Parameter]
-    form: LinksWalker = Field(description="the walker as a 'links' spec: edit and send it")
 
 
 class DescribeRequest(Request):

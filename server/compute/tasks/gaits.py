@@ -14,11 +14,13 @@ import math
 from collections.abc import Callable
 from typing import Any
 
+import numpy as np
+
 from gaitcore import WALKERS, Walker, optimize_gait, walker_preset
 from server.api.convert import Output
-from server.api.convert_gaits import optimize_output, optimize_result
-from server.api.convert_walker import describe, preset_text
+from server.api.schemas.gaits import OptimizeResult
 from server.api.schemas.walker import CompassWalker, LinksWalker, UrdfWalker, build_walker
+from server.api.schemas.walker_description import WalkerDescription, preset_text
 from server.compute.progress import Progress, Reporter
 
 SPEC_TEXT = {CompassWalker: "A compass gait from its parameters (two legs, a hip mass).",
@@ -31,16 +33,16 @@ def run_describe_walker(spec: str | CompassWalker | LinksWalker | UrdfWalker,
     """The description (drawing, parameters) of any walker spec, as JSON."""
     walker = build_walker(spec)
     if isinstance(spec, str):
-        out = describe(walker, spec, preset_text(spec), q)
+        out = WalkerDescription.from_core(walker, spec, preset_text(spec), q)
     else:
-        out = describe(walker, None, SPEC_TEXT[type(spec)], q)
+        out = WalkerDescription.from_core(walker, None, SPEC_TEXT[type(spec)], q)
     return out.model_dump_json().encode()
 
 
 def run_walker_presets(progress: Progress | None = None) -> bytes:
     """Every preset's description, as a JSON list."""
-    items = [describe(walker_preset(name), name, preset_text(name)).model_dump(mode="json")
-             for name in WALKERS]
+    items = [WalkerDescription.from_core(walker_preset(name), name, preset_text(name))
+             .model_dump(mode="json") for name in WALKERS]
     return json.dumps(items, ensure_ascii=False).encode()
 
 
@@ -64,8 +66,22 @@ def run_optimize_gait(walker: Walker, options: dict[str, Any], request: dict[str
     gait = optimize_gait(walker, callback=on_iteration, **options)
     report.last = -math.inf  # the final count always goes out
     report(done[0])
-    return optimize_output(optimize_result(gait, walker.name, options["cost"], result_id,
+    return gait_output(OptimizeResult.from_core(gait, walker.name, options["cost"], result_id,
                                            request))
+
+
+
+def gait_output(result: OptimizeResult) -> Output:
+    """The stored result: its JSON, and the coefficients as a table (empty without a gait)."""
+    c = result.constraint
+    if c is None:
+        columns: tuple[str, ...] = ("output",)
+        table = np.zeros((0, 1))
+    else:
+        columns = ("output", *(f"alpha_{k}" for k in range(c.degree + 1)))
+        table = np.column_stack([np.arange(len(c.coefficients)), np.array(c.coefficients)])
+    summary = {"status": result.status, "message": result.reason}
+    return Output("gait_optimize", result.model_dump_json().encode(), columns, table, summary)
 
 
 TASKS: dict[str, Callable[..., Any]] = {
