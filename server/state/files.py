@@ -1,6 +1,13 @@
 """Files in the data directory, written atomically: a temporary file in the same folder,
-flushed and fsynced, then renamed over the target, so a reader (or a restart after
-``kill -9``) sees the old file or the new one, never half of one."""
+flushed (and, when ``durable``, fsynced), then renamed over the target, so a reader (or a
+restart after ``kill -9``) sees the old file or the new one, never half of one.
+
+``durable=False`` skips the fsync: the file survives a crash or restart of the server
+(the rename is atomic and the data sits in the operating system's cache), but the
+newest such files can be lost if the machine itself loses power within the OS's
+write-back delay (seconds) — the guarantee SQLite gives in WAL mode with
+``synchronous=NORMAL`` (:mod:`server.state.db`). Stored results use it; jobs and
+libraries are fsynced."""
 
 from __future__ import annotations
 
@@ -16,7 +23,7 @@ TMP_PREFIX = ".tmp-"
 
 
 @contextlib.contextmanager
-def atomic_writer(path: Path) -> Iterator[IO[bytes]]:
+def atomic_writer(path: Path, durable: bool = True) -> Iterator[IO[bytes]]:
     """A binary file that becomes ``path`` when the block ends without an exception."""
     path.parent.mkdir(parents=True, exist_ok=True)
     fd, tmp = tempfile.mkstemp(prefix=TMP_PREFIX, suffix=path.suffix, dir=path.parent)
@@ -24,7 +31,8 @@ def atomic_writer(path: Path) -> Iterator[IO[bytes]]:
         with os.fdopen(fd, "wb") as f:
             yield f
             f.flush()
-            os.fsync(f.fileno())
+            if durable:
+                os.fsync(f.fileno())
         os.replace(tmp, path)
     except BaseException:
         with contextlib.suppress(OSError):
@@ -32,14 +40,14 @@ def atomic_writer(path: Path) -> Iterator[IO[bytes]]:
         raise
 
 
-def write_bytes(path: Path, data: bytes) -> None:
-    with atomic_writer(path) as f:
+def write_bytes(path: Path, data: bytes, durable: bool = True) -> None:
+    with atomic_writer(path, durable) as f:
         f.write(data)
 
 
-def write_with(path: Path, fill: Callable[[IO[bytes]], None]) -> None:
+def write_with(path: Path, fill: Callable[[IO[bytes]], None], durable: bool = True) -> None:
     """``fill(file)`` writes the content (e.g. ``numpy.savez``) of ``path``, atomically."""
-    with atomic_writer(path) as f:
+    with atomic_writer(path, durable) as f:
         fill(f)
 
 

@@ -67,7 +67,12 @@ class ResultStore:
 
     def put(self, result_id: str, output: Output, owner: str | None = None) -> bool:
         """Store ``output``; False if it is too large to keep. Blocks on disk: call it from
-        a thread (:func:`asyncio.to_thread`) in the event loop."""
+        a thread (:func:`asyncio.to_thread`) in the event loop.
+
+        The files are written atomically but not fsynced (``durable=False`` in
+        :mod:`server.state.files`): a result survives any restart or crash of the server,
+        as its database row does; an fsync per request would double a short request's
+        latency under load."""
         size = output.nbytes
         if size > self.max_bytes:
             return False
@@ -77,9 +82,10 @@ class ResultStore:
         if output.walk is not None and output.walk.samples is not None:
             arrays["samples"] = np.asarray(output.walk.samples, dtype=float)
         files.write_with(
-            self._path(result_id, ".npz"), lambda f: np.savez(f, allow_pickle=False, **arrays)
+            self._path(result_id, ".npz"), lambda f: np.savez(f, allow_pickle=False, **arrays),
+            durable=False,
         )
-        files.write_bytes(self._path(result_id, ".json"), output.json)
+        files.write_bytes(self._path(result_id, ".json"), output.json, durable=False)
         now = time.time()
         row = {
             "id": result_id,
