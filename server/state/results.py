@@ -7,6 +7,12 @@ samples and footholds). Both are written atomically before the row, so a row alw
 complete files. The total size is bounded: adding a result removes the least recently
 used ones past ``max_bytes``. A CSV download is made once from the table
 (:meth:`ResultStore.csv_path`) and kept beside it.
+
+A walk (a simulation, a plan execution, a limit cycle's periods) is also kept as the
+arrays the 3D view plays, by name (``walk_t``, ``walk_q``, … in the ``.npz``):
+:meth:`ResultStore.walk` reads only those and the row — not the response body, not the
+table — and :func:`stored_walk` makes the same object from an :class:`Output` in memory,
+so a fresh result is shown without being read back at all.
 """
 
 from __future__ import annotations
@@ -15,6 +21,7 @@ import contextlib
 import threading
 import time
 import uuid
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -22,8 +29,8 @@ import numpy as np
 from sqlalchemy import delete, func, insert, select, update
 from sqlalchemy.engine import Engine
 
-from gaitcore import CompassGait, terrain_from_dict
-from server.api.convert import Output, WalkContext, csv_text
+from gaitcore import CompassGait, Terrain, terrain_from_dict
+from server.api.convert import TRAJECTORY_COLUMNS, Output, WalkContext, csv_text
 from server.state import files
 from server.state.db import results
 
@@ -32,8 +39,79 @@ from server.state.db import results
 SUFFIXES = (".json", ".npz", ".csv", ".viser", ".html")
 
 
+#: The 3D view's arrays of a walk and the table columns each is taken from.
+WALK_ARRAYS: dict[str, tuple[str, ...]] = {
+    "t": ("t",), "step": ("step",), "q": ("q1", "q2"), "dq": ("dq1", "dq2"),
+    "energy": ("energy",), "stance_foot": ("stance_foot_x", "stance_foot_y")}
+
+
 def new_id() -> str:
     return uuid.uuid4().hex
+
+
+class NotAWalkError(LookupError):
+    """The stored result is not a walk (``kind`` says what it is)."""
+
+    def __init__(self, result_id: str, kind: str):
+        super().__init__(f"result {result_id!r} is a {kind.replace('_', ' ')}, not a walk")
+        self.kind = kind
+
+
+@dataclass(frozen=True, eq=False)
+class Samples:
+    """The sample arrays of a :class:`gaitcore.Simulation` (what the 3D view plays), with
+    its status and message."""
+
+    t: np.ndarray
+    step: np.ndarray
+    q: np.ndarray
+    dq: np.ndarray
+    energy: np.ndarray
+    stance_foot: np.ndarray
+    status: str
+    message: str
+
+
+@dataclass(frozen=True, eq=False)
+class StoredWalk:
+    """A stored walk as the 3D view takes it (a :class:`server.viz.service.VizSource`)."""
+
+    simulation: Samples
+    terrain: Terrain
+    model: CompassGait
+    footholds: np.ndarray | None
+
+
+def walk_arrays(output: Output) -> dict[str, np.ndarray]:
+    """The walk's arrays (:data:`WALK_ARRAYS`) from its samples table: the result's own
+    table, or ``walk.samples`` when the table is something else (a limit cycle's)."""
+    assert output.walk is not None
+    source = output.table if output.walk.samples is None else output.walk.samples
+    columns = (output.columns if output.walk.samples is None
+               else TRAJECTORY_COLUMNS[:np.shape(source)[-1]])
+    return _arrays_of_table(np.asarray(source, dtype=float), tuple(columns))
+
+
+def _arrays_of_table(table: np.ndarray, columns: tuple[str, ...]) -> dict[str, np.ndarray]:
+    col = {name: i for i, name in enumerate(columns)}
+    table = table.reshape(-1, len(columns))
+    return {name: (table[:, col[names[0]]] if len(names) == 1
+                   else table[:, [col[n] for n in names]])
+            for name, names in WALK_ARRAYS.items()}
+
+
+def _walk(arrays: dict[str, np.ndarray], summary: dict[str, Any], model: CompassGait,
+          terrain: Terrain, footholds: np.ndarray | None) -> StoredWalk:
+    samples = Samples(**arrays, status=str(summary.get("status", "")),
+                      message=str(summary.get("message", "")))
+    return StoredWalk(samples, terrain, model, footholds)
+
+
+def stored_walk(output: Output) -> StoredWalk:
+    """The walk of an :class:`Output` in memory, as :meth:`ResultStore.walk` reads it."""
+    assert output.walk is not None
+    return _walk(walk_arrays(output), output.summary, output.walk.model, output.walk.terrain,
+                 output.walk.footholds)
 
 
 def _walk_row(walk: WalkContext | None) -> dict[str, Any] | None:
@@ -68,14 +146,17 @@ class ResultStore:
     def put(self, result_id: str, output: Output, owner: str | None = None) -> bool:
         """Store ``output``; False if it is too large to keep. Blocks on disk: call it from
         a thread (:func:`asyncio.to_thread`) in the event loop."""
-        size = output.nbytes
-        if size > self.max_bytes:
-            return False
-        arrays: dict[str, np.ndarray] = {"table": np.asarray(output.table)}
+        arrays: dict[str, Any] = {"table": np.asarray(output.table)}
         if output.walk is not None and output.walk.footholds is not None:
             arrays["footholds"] = np.asarray(output.walk.footholds, dtype=float)
         if output.walk is not None and output.walk.samples is not None:
             arrays["samples"] = np.asarray(output.walk.samples, dtype=float)
+        if output.walk is not None:
+            arrays.update({f"walk_{k}": np.ascontiguousarray(v)
+                           for k, v in walk_arrays(output).items()})
+        size = len(output.json) + sum(a.nbytes for a in arrays.values())
+        if size > self.max_bytes:
+            return False
         files.write_with(self._path(result_id, ".npz"), lambda f: np.savez(f, **arrays))
         files.write_bytes(self._path(result_id, ".json"), output.json)
         now = time.time()
@@ -148,6 +229,32 @@ class ResultStore:
             row["kind"], body, tuple(row["columns"]), arrays["table"], dict(row["summary"]), walk
         )
 
+    def walk(self, result_id: str) -> StoredWalk | None:
+        """The stored walk (its arrays, model, terrain, footholds), None for an unknown id;
+        :class:`NotAWalkError` for a result that is not a walk."""
+        row = self.row(result_id)
+        if row is None:
+            return None
+        w = row["walk"]
+        if w is None:
+            raise NotAWalkError(result_id, row["kind"])
+        try:
+            with np.load(self._path(result_id, ".npz"), allow_pickle=False) as z:
+                if "walk_t" in z.files:
+                    arrays = {k: z[f"walk_{k}"] for k in WALK_ARRAYS}
+                else:  # stored before the walk's arrays were kept by name
+                    samples = "samples" in z.files
+                    source = z["samples"] if samples else z["table"]
+                    columns = (TRAJECTORY_COLUMNS[:source.shape[-1]] if samples
+                               else tuple(row["columns"]))
+                    arrays = _arrays_of_table(source, columns)
+                footholds = z["footholds"] if "footholds" in z.files else None
+        except (OSError, ValueError, KeyError):  # its files went missing: forget the row
+            self.forget(result_id)
+            return None
+        return _walk(arrays, dict(row["summary"]), CompassGait(**w["model"]),
+                     terrain_from_dict(w["terrain"]), footholds)
+
     def json_path(self, result_id: str) -> Path:
         return self._path(result_id, ".json")
 
@@ -156,7 +263,10 @@ class ResultStore:
         thread, or let a worker process write it (:meth:`write_csv` there)."""
         path = self._path(result_id, ".csv")
         if not path.exists():
-            write_csv(self._path(result_id, ".npz"), self.row(result_id)["columns"], path)
+            row = self.row(result_id)
+            if row is None:
+                raise KeyError(result_id)
+            write_csv(self._path(result_id, ".npz"), row["columns"], path)
         return path
 
     def forget(self, result_id: str) -> None:

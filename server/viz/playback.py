@@ -36,6 +36,11 @@ GUI_PERIOD = 1.0 / 10.0
 CAMERA_PERIOD = 1.0 / 30.0
 PLOT_PERIOD = 1.0 / 4.0
 MAX_FPS = 60.0
+#: A viewer narrower than this [px] (a phone's) shows its controls as viser's bottom
+#: sheet: there the panel's folders start closed (one tap opens one) and the camera
+#: raises the walker by :data:`NARROW_DROP` leg lengths, so the sheet does not cover it.
+NARROW_VIEWER = 576
+NARROW_DROP = 0.5
 #: What a viewer with no walk yet says.
 EMPTY_HINT = ("**Nothing to show yet.** Run a simulation in the Simulate tab, or execute a "
               "plan in the Plan tab, and the walk plays here.")
@@ -62,6 +67,8 @@ class ClientView:
         self._offset: np.ndarray | None = None
         self._held = False
         self._hint = client.gui.add_markdown(EMPTY_HINT)
+        # The width is known: a client connects with its first camera report.
+        self.narrow = 0 < client.camera.image_width < NARROW_VIEWER
         self._thread = threading.Thread(target=self._run, daemon=True,
                                         name=f"viz-playback-{client.client_id}")
         self._thread.start()
@@ -72,12 +79,17 @@ class ClientView:
         with self._lock:
             if self._stop.is_set():
                 return
-            self._clear()
+            if self._scene is not None:
+                self._scene.remove()
             with self.client.atomic():
                 self._scene = build_scene(self.client.scene, track)
-            self._panel = Panel(self.client.gui, track, on_play=self.toggle, on_seek=self.seek,
-                                on_follow=self.adopt_camera)
-            self._hint.visible = False
+            if self._panel is None:  # built once, then loaded with each walk (panel.py)
+                self._panel = Panel(self.client.gui, track, on_play=self.toggle,
+                                    on_seek=self.seek, on_follow=self.adopt_camera,
+                                    folded=self.narrow)
+                self._hint.visible = False
+            else:
+                self._panel.load(track)
             self._t, self._playing, self._dirty = track.t0, True, True
             self._aim_camera(track.state(track.t0), reset=True)
         self._wake.set()
@@ -193,7 +205,8 @@ class ClientView:
         l = track.walk.model.leg_length
         if reset or self._offset is None:
             self._offset = camera_offset(l)
-        target = camera_target(state.transforms["hip"].position[:2], l)
+        target = camera_target(state.transforms["hip"].position[:2], l,
+                               NARROW_DROP if self.narrow else 0.0)
         cam.up_direction = (0.0, 1.0, 0.0)
         cam.position = target + self._offset
         cam.look_at = target
@@ -227,10 +240,3 @@ class ClientView:
             # stall, start afresh rather than rushing to catch up.
             deadline = max(deadline + self.period, time.perf_counter())
             self._stop.wait(deadline - time.perf_counter())
-
-    def _clear(self) -> None:
-        if self._scene is not None:
-            self._scene.remove()
-        if self._panel is not None:
-            self._panel.remove()
-        self._scene = self._panel = None

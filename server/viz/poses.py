@@ -107,11 +107,13 @@ def leg_points(model: CompassGait, leg: Transform) -> tuple[np.ndarray, np.ndarr
     return leg.position, leg.position + model.leg_length * axis
 
 
-def camera_target(hip_xy: np.ndarray, leg_length: float) -> np.ndarray:
+def camera_target(hip_xy: np.ndarray, leg_length: float, drop: float = 0.0) -> np.ndarray:
     """Viewer point the side-on camera looks at: a little below the hip, so the feet and
-    the terrain under them stay in view. Continuous through impacts, as the hip is."""
+    the terrain under them stay in view. Continuous through impacts, as the hip is.
+    ``drop`` [leg lengths] lowers it further, raising the walker in the picture (above a
+    phone viewer's control sheet)."""
     hip = np.asarray(hip_xy, dtype=float)
-    return to_viewer(hip - np.array([0.0, 0.35 * leg_length]))
+    return to_viewer(hip - np.array([0.0, (0.35 + drop) * leg_length]))
 
 
 def camera_offset(leg_length: float) -> np.ndarray:

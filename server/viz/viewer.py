@@ -1,29 +1,32 @@
 """The 3D view in the app: the viz service as configured, and stored walks for it.
 
-The result store keeps what workers built (JSON, a table); the table of a simulation or
-of a plan execution already holds the samples the view plays (``t, step, q, dq,
-energy, stance_foot``), and its :class:`~server.api.convert.WalkContext` the model and
-terrain (and, for an execution, the footholds walked, which the view marks), so
-:func:`stored_walk` rebuilds a light, Simulation-like object from them: nothing extra is
-kept, and the store's size bound covers it.
+A walk is shown from its arrays as the result store keeps them
+(:meth:`server.state.results.ResultStore.walk`: the samples by name, the model, terrain
+and, for a plan execution, the footholds walked, which the view marks) — neither the
+response body nor the CSV table is read back. A fresh simulation is shown straight from
+the worker's :class:`~server.api.convert.Output` in memory (:func:`show_output`), when its
+request names the page's session (``POST /api/simulate?show=<session>``), so the page
+need not send the id back.
 """
 
 from __future__ import annotations
 
+import asyncio
+import logging
 from collections.abc import Callable
-from dataclasses import dataclass
 from typing import Any
 
-import numpy as np
 from fastapi import APIRouter, HTTPException
+from fastapi.routing import APIRoute
 
-from gaitcore import CompassGait, Terrain
-from server.api.convert import TRAJECTORY_COLUMNS, Output
+from server.api.convert import Output
 from server.api.errors import json_error_responses
 from server.settings import Settings
-from server.state.results import ResultStore
+from server.state.results import NotAWalkError, ResultStore, StoredWalk, stored_walk
 from server.viz.routes import Exporter, make_router
 from server.viz.service import VizService
+
+log = logging.getLogger("server.viz")
 
 DISABLED = ("the live 3D view is disabled on this server (started with --no-viz or "
             "GAIT_EXPLORER_VIZ_ENABLED=0); exports still work: "
@@ -58,66 +61,34 @@ class AppViz(VizService):
         return super().set_visible(session, visible)
 
 
-@dataclass(frozen=True, eq=False)
-class Samples:
-    """The sample arrays of a :class:`gaitcore.Simulation`, read back from a table."""
-
-    t: np.ndarray
-    step: np.ndarray
-    q: np.ndarray
-    dq: np.ndarray
-    energy: np.ndarray
-    stance_foot: np.ndarray
-    status: str
-    message: str
-
-
-@dataclass(frozen=True, eq=False)
-class StoredWalk:
-    """A :class:`server.viz.service.VizSource`."""
-
-    simulation: Samples
-    terrain: Terrain
-    model: CompassGait
-    footholds: np.ndarray | None
-
-
-def stored_walk(out: Output) -> StoredWalk:
-    assert out.walk is not None
-    source = out.table if out.walk.samples is None else out.walk.samples
-    # Samples stored before the trajectory gained Drake's columns hold the first ones.
-    columns = (out.columns if out.walk.samples is None
-               else TRAJECTORY_COLUMNS[:np.shape(source)[-1]])
-    col = {name: i for i, name in enumerate(columns)}
-    table = source.reshape(-1, len(columns))
-
-    def cols(*names: str) -> np.ndarray:
-        return table[:, [col[n] for n in names]]
-
-    samples = Samples(t=table[:, col["t"]], step=table[:, col["step"]],
-                      q=cols("q1", "q2"), dq=cols("dq1", "dq2"), energy=table[:, col["energy"]],
-                      stance_foot=cols("stance_foot_x", "stance_foot_y"),
-                      status=str(out.summary.get("status", "")),
-                      message=str(out.summary.get("message", "")))
-    return StoredWalk(samples, out.walk.terrain, out.walk.model, out.walk.footholds)
-
-
 def walk_lookup(store: Callable[[], ResultStore]) -> Callable[[str], StoredWalk]:
     """``lookup(result_id)`` for :func:`server.viz.routes.make_router`: KeyError (404) for
     an unknown id, 422 for a stored result that is not a walk."""
 
     def lookup(result_id: str) -> StoredWalk:
-        out = store().get(result_id)
-        if out is None:
+        try:
+            walk = store().walk(result_id)
+        except NotAWalkError as exc:
+            hint = (": walk it with POST /api/plan/execute" if exc.kind == "plan" else "")
+            raise HTTPException(422, f"{exc}: only simulations, plan executions and "
+                                     f"converged limit cycles can be shown{hint}") from None
+        if walk is None:
             raise KeyError(result_id)
-        if out.walk is None:
-            hint = (": walk it with POST /api/plan/execute" if out.kind == "plan" else "")
-            raise HTTPException(422, f"result {result_id!r} is a {out.kind.replace('_', ' ')}, "
-                                     "not a walk: only simulations, plan executions and "
-                                     f"converged limit cycles can be shown{hint}")
-        return stored_walk(out)
+        return walk
 
     return lookup
+
+
+async def show_output(viz: VizService, out: Output, session: str) -> list[int]:
+    """Show a fresh walk (in memory) to one page's viewers; the clients it went to. A view
+    that is off or not running shows nothing (the walk is still the response)."""
+    if out.walk is None:
+        return []
+    try:
+        return await asyncio.to_thread(viz.show, stored_walk(out), None, session=session)
+    except (RuntimeError, ValueError) as exc:
+        log.info("walk %s not shown in the 3D view: %s", out.summary.get("status"), exc)
+        return []
 
 
 SHOW_EXAMPLES = {
@@ -141,7 +112,9 @@ def viz_router(service: VizService, store: Callable[[], ResultStore],
     """viz's router, with its error responses and an example documented."""
     router = make_router(service, walk_lookup(store), exporter)
     for route in router.routes:
-        path = getattr(route, "path", "")
+        if not isinstance(route, APIRoute):
+            continue
+        path = route.path
         if path.endswith("/show"):
             route.responses.update(json_error_responses(404, 409, 422))
             route.openapi_extra = {"requestBody": {"content": {"application/json": {

@@ -90,6 +90,11 @@ export function has(path, method = null) {
   return Boolean(item && (method === null || item[method.toLowerCase()]));
 }
 
+/** The OpenAPI operation of `method path` (its parameters, …), or null. */
+export function operation(path, method) {
+  return openapi?.paths?.[path]?.[method.toLowerCase()] ?? null;
+}
+
 /** The discriminator values a schema union accepts (e.g. controller kinds). */
 export function schemaKinds(schemaName, field = "kind") {
   if (!openapi) return [];

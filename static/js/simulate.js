@@ -164,20 +164,21 @@ export class Simulate extends EventTarget {
     this.root.dataset.state = "running";
     this.downloads.hidden = true; // the last run's files, not this one's
     try {
-      let result;
       if (asJob) {
-        const { job, result: stored } = await this.job.run("/api/jobs/simulate", body);
-        if (!stored) {
+        const { job, result, partial } = await this.job.run("/api/jobs/simulate", body);
+        if (!result) {
           setStatus(this.status, `Job ${job.status}: ${job.message}`, job.status === "cancelled" ? "warn" : "error");
           this.root.dataset.state = job.status;
           return;
         }
-        result = stored;
+        this.show(result, { partial });
+        await this.viz.show(result.result_id);
       } else {
-        result = await api.post("/api/simulate", body);
+        // One request: the server plays the walk in this page's 3D view as it answers.
+        const result = await api.post(this.viz.showing("/api/simulate"), body);
+        this.show(result);
+        this.viz.shown(result.result_id);
       }
-      this.show(result);
-      await this.viz.show(result.result_id);
     } catch (err) {
       this.root.dataset.state = "error";
       if (err instanceof api.ApiError && err.status === 422) this._placeError(err);
@@ -198,11 +199,19 @@ export class Simulate extends EventTarget {
     showFieldErrors(err, fields, this.status);
   }
 
-  show(result) {
+  /** Draw a walk; `partial`: a cancelled job's, kept up to where it stopped. */
+  show(result, { partial = false } = {}) {
     this.result = result;
     const ok = result.ok;
-    setStatus(this.status, `${ok ? "Walked" : "Stopped"}: ${result.message} (status ${result.status}).`, ok ? "ok" : "warn");
-    this.root.dataset.state = result.status;
+    const k = result.steps.length;
+    if (partial) {
+      setStatus(this.status, `Cancelled after ${k} step${k === 1 ? "" : "s"}: what was walked is kept `
+        + "(plots, step table and downloads below).", "warn");
+    } else {
+      setStatus(this.status, `${ok ? "Walked" : "Stopped"}: ${result.message} (status ${result.status}).`, ok ? "ok" : "warn");
+    }
+    this.root.dataset.state = partial ? "cancelled" : result.status;
+    this.root.dataset.partial = String(partial);
     const tr = result.trajectory;
     this.energyPlot.setData(tr.t, [tr.energy]);
     this.ratePlot.setData(tr.t, [tr.dq.map((d) => d[0]), tr.dq.map((d) => d[1])]);
@@ -211,8 +220,10 @@ export class Simulate extends EventTarget {
     this.torquePlot.setData(tr.t, [tr.torque]);
     this._table(result.steps);
     this.downloads.replaceChildren(
-      el("a", { class: "button secondary", href: api.resultUrl(result.result_id, "csv"), download: "", text: "Samples (CSV)" }),
-      el("a", { class: "button secondary", href: api.resultUrl(result.result_id, "json"), download: "", text: "Result (JSON)" }));
+      el("a", { class: "button secondary", href: api.resultUrl(result.result_id, "csv"), download: "",
+                text: `Samples (CSV${partial ? ", partial" : ""})` }),
+      el("a", { class: "button secondary", href: api.resultUrl(result.result_id, "json"), download: "",
+                text: `Result (JSON${partial ? ", partial" : ""})` }));
     this.downloads.hidden = false;
     this.dispatchEvent(new CustomEvent("result", { detail: result }));
   }

@@ -1,7 +1,9 @@
 // The live 3D view: viser runs on its own port; GET /api/viz says where. The page embeds
 // its own view in an <iframe>: it makes up a session id, opens the viewer at the
-// session's address and names the session when it shows a walk
-// (POST /api/viz/show {result_id, session}), so no other page or tab sees its walks.
+// session's address and names the session when it shows a walk, so no other page or tab
+// sees its walks: a simulation asks for it in the same request
+// (POST /api/simulate?show=<session>, see `showing`), a stored result by its id
+// (POST /api/viz/show {result_id, session}).
 // While the page is hidden or the view is off-screen the view is paused
 // (POST /api/viz/visibility), so the viewer costs nothing then.
 
@@ -102,13 +104,35 @@ export class VizView {
     }
   }
 
+  /**
+   * `path` (a POST route that returns a walk and takes `?show=<session>`) asking the server
+   * to play the walk in this page's view as well, when the view is up; else `path` as is.
+   */
+  showing(path) {
+    if (!this.frame || !this.info?.session_url || !this._takesShow(path)) return path;
+    return `${path}?show=${encodeURIComponent(this.session)}`;
+  }
+
+  _takesShow(path) {
+    return (api.operation(path, "post")?.parameters || []).some((p) => p.name === "show" && p.in === "query");
+  }
+
+  /** A walk the server already played here (`showing`): its export link, no request. */
+  shown(resultId) {
+    this._exportLink(resultId);
+    if (this.frame) this.root.dataset.shown = resultId;
+  }
+
+  _exportLink(resultId) {
+    if (!api.has("/api/viz/export/{result_id}.html", "get")) return;
+    this.exportLink.href = api.vizExportUrl(resultId);
+    this.exportLink.setAttribute("download", `walk-${resultId}.html`);
+    this.exportLink.hidden = false;
+  }
+
   /** Play a stored walk in the view; returns the show response, or null when unavailable. */
   async show(resultId) {
-    if (api.has("/api/viz/export/{result_id}.html", "get")) {
-      this.exportLink.href = api.vizExportUrl(resultId);
-      this.exportLink.setAttribute("download", `walk-${resultId}.html`);
-      this.exportLink.hidden = false;
-    }
+    this._exportLink(resultId);
     if (!this.frame || !api.has("/api/viz/show", "post")) return null;
     try {
       const body = { result_id: resultId };

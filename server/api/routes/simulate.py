@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from typing import Annotated, Any
 
-from fastapi import APIRouter, Body, Response
+from fastapi import APIRouter, Body, Query, Response
 
 from server.api.errors import core_input, error_responses
 from server.api.schemas.common import build_model
@@ -12,6 +12,8 @@ from server.api.schemas.simulate import SimulateRequest, SimulateResult
 from server.compute.recipes import OnConstraintStart, VHCFactory
 from server.services import ServicesDep
 from server.state.results import new_id
+from server.viz.service import SESSION_PATTERN
+from server.viz.viewer import show_output
 
 router = APIRouter(tags=["simulate"])
 
@@ -67,8 +69,14 @@ def simulation_args(body: SimulateRequest, result_id: str) -> tuple[Any, ...]:
                          "`fell`, `tripped`, …), every step's record and the display "
                          "samples. At most 100 steps; longer walks are jobs "
                          "(POST /api/jobs/simulate). The result is kept for download "
-                         "under `result_id`.")
+                         "under `result_id`; `?show=<session>` also plays it in that page's "
+                         "3D view.")
 async def simulate(body: Annotated[SimulateRequest, Body(openapi_examples=EXAMPLES)],
-                   services: ServicesDep) -> Response:
+                   services: ServicesDep,
+                   show: Annotated[str | None, Query(
+                       pattern=SESSION_PATTERN, description="a page's 3D-view session: play "
+                       "the walk there (as POST /api/viz/show would)")] = None) -> Response:
     out = await services.run("simulate", *simulation_args(body, new_id()))
+    if show is not None:
+        await show_output(services.viz, out, show)
     return Response(out.json, media_type="application/json")

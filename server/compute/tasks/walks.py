@@ -45,6 +45,17 @@ class _Reporting:
         if time.monotonic() - self.last >= PROGRESS_INTERVAL:
             self.report(index if self.unit == "steps" else self.count - 1, float(t))
 
+    def until(self, cancel: Callable[[], bool] | None
+              ) -> Callable[[int, float, np.ndarray, np.ndarray], bool]:
+        """``on_step`` that also ends the walk (returns False) once ``cancel()`` is true:
+        the simulator then keeps what was walked, with status ``stopped``."""
+
+        def on_step(index: int, t: float, q: np.ndarray, dq: np.ndarray) -> bool:
+            self.on_step(index, t, q, dq)
+            return cancel is None or not cancel()
+
+        return on_step
+
     def report(self, done: int, t: float | None) -> None:
         self.last = time.monotonic()
         self.progress({"unit": self.unit, "done": done, "total": self.total, "t": t,
@@ -61,17 +72,22 @@ Start = tuple[np.ndarray, np.ndarray] | Callable[[CompassGait], tuple[np.ndarray
 def run_simulation(model: CompassGait, start: Start, terrain: Terrain,
                    controller: Callable[[CompassGait], Any] | None, options: dict[str, Any],
                    request: dict[str, Any] | None, result_id: str,
-                   progress: Progress | None = None) -> Output:
+                   progress: Progress | None = None,
+                   cancel: Callable[[], bool] | None = None) -> Output:
     """gaitcore.hybrid.simulate, reporting progress per step when ``progress`` is given.
 
     ``start`` is ``(q0, dq0)`` or a recipe ``model -> (q0, dq0)``
     (:class:`server.compute.recipes.OnConstraintStart`); ``request`` is the HTTP request
-    body, kept in the result so that it reproduces the run.
+    body, kept in the result so that it reproduces the run. Once ``cancel()`` is true the
+    walk ends at the next step's start (status ``stopped``) and what was walked is the
+    result.
     """
     q0, dq0 = start(model) if callable(start) else start
     report = None if progress is None else _Reporting(progress, options["steps"], "steps")
+    on_step = (report.until(cancel) if report is not None
+               else None if cancel is None else lambda *_: not cancel())
     sim = simulate(model, q0, dq0, terrain=terrain, controller=_controller(controller, model),
-                   on_step=None if report is None else report.on_step, **options)
+                   on_step=on_step, **options)
     if report is not None:
         report.report(len(sim.steps), sim.t_final)
     return simulation_output(sim, model, terrain, result_id, request)
@@ -125,7 +141,7 @@ def warm_up(progress: Progress | None = None) -> str:
 
 #: Tasks that take ``cancel()`` and return their partial result once it is true
 #: (:mod:`server.compute.workers`).
-STOPPABLE = frozenset({"basin", "shape_sweep"})
+STOPPABLE = frozenset({"simulate", "basin", "shape_sweep"})
 
 TASKS: dict[str, Callable[..., Any]] = {
     "simulate": run_simulation, "limit_cycle": run_limit_cycle, "terrain": run_terrain,
