@@ -45,16 +45,28 @@ def test_simulation_job_reports_progress_in_order_and_matches_gaitcore(client):
     assert [s["t_impact"] for s in result["steps"]] == [s.t_impact for s in sim.steps]
 
 
-def test_cancel_stops_a_running_job(client):
+def test_cancel_stops_a_running_job_and_keeps_what_it_walked(client):
     job = client.post("/api/jobs/simulate", json=LONG).json()
     seen = events(client, job["id"], stop_after="progress")
     assert seen[-1]["type"] == "progress"
     r = client.delete(f"/api/jobs/{job['id']}")
-    assert r.status_code == 200 and r.json()["status"] == "cancelled"
-    assert r.json()["result_id"] is None
+    info = r.json()
+    assert r.status_code == 200 and info["status"] == "cancelled"
+    # The walk stopped at a step's start (status 'stopped'); what it walked is kept.
+    assert info["partial"] is True and info["result_id"] is not None
     evs = events(client, job["id"])
     assert evs[-1]["type"] == "cancelled"
-    assert client.get(f"/api/jobs/{job['id']}").json()["message"] == "cancelled by request"
+    kept = client.get(f"/api/results/{info['result_id']}.json").json()
+    k = len(kept["steps"])
+    assert kept["status"] == "stopped" and 1 <= k < LONG["steps"]
+    assert kept["message"] == f"stopped at the start of step {k}"
+    assert client.get(f"/api/jobs/{job['id']}").json()["message"] == (
+        f"cancelled by request; kept: stopped at the start of step {k}")
+    # The kept steps are the walk's first k steps, exactly (the same deterministic walk).
+    sim = simulate(CompassGait.goswami(), *from_drake(START["x"]), terrain=Slope(0.0525),
+                   steps=k, sample_dt=None)
+    assert [s["t_impact"] for s in kept["steps"]] == [s.t_impact for s in sim.steps]
+    assert kept["final"]["q"] == sim.q_final.tolist()
     # Cancelling again leaves it as it is.
     assert client.delete(f"/api/jobs/{job['id']}").json()["status"] == "cancelled"
 
