@@ -143,6 +143,7 @@ export class Designer extends EventTarget {
     this.editorNode = el("div", { class: "plot editor-host" });
     this.editor = new BezierEditor(this.editorNode);
     this.editor.addEventListener("edit", (e) => this._coefficientsEdited(e.detail.coefficients));
+    this.editor.addEventListener("dragend", () => this._dragEnded());
     this.coeffList = el("p", { class: "coefficients mono", id: "gait-coefficients" });
     this.history = { undo: [], redo: [], at: 0 };
     this.undoButton = el("button", { type: "button", class: "secondary", id: "gait-undo", text: "↶ Undo", disabled: true,
@@ -423,6 +424,14 @@ export class Designer extends EventTarget {
     }
   }
 
+  /**
+   * One analysis: φ's samples (POST /api/constraints/evaluate) and the zero dynamics
+   * (POST /api/zero-dynamics), both for the same edit, drawn as soon as they answer. The
+   * portrait's entry speeds come from the last answer; when this answer moves the
+   * interval or Z* and no newer edit waits, the portrait is asked for once more with speeds
+   * from it (a second, later redraw; during a drag, once it ends), so an edit is drawn
+   * after one round trip.
+   */
   async _fetch() {
     if (!this.model.valid) {
       setStatus(this.status, "Fix the walker's parameters first: the numbers and plots below are for the last "
@@ -439,7 +448,8 @@ export class Designer extends EventTarget {
     try {
       const curve = this.available.evaluate
         ? api.post("/api/constraints/evaluate", { model: this.model.spec(), constraint, num: 201 }, opts) : null;
-      const analysis = this.available.zd ? this._analyse(opts) : null;
+      const speeds = this.result ? this._entrySpeeds(this.result) : [];
+      const analysis = this.available.zd ? api.post("/api/zero-dynamics", this.zeroDynamicsRequest(speeds), opts) : null;
       const [sampled, zd] = await Promise.all([curve, analysis]);
       if (seq !== this.seq) return;
       if (sampled) this.editor.setCurve(sampled);
@@ -447,6 +457,7 @@ export class Designer extends EventTarget {
       delete this.root.dataset.stale;
       this._clearErrors();
       setStatus(this.status, "");
+      if (zd && !this._pending && this.editor.dragging === null) await this._refine(seq, speeds, opts);
       this.root.dataset.seq = String(seq);
       this.root.dataset.state = zd ? "ok" : "curve-only";
     } catch (err) {
@@ -460,14 +471,26 @@ export class Designer extends EventTarget {
     }
   }
 
-  /** POST /api/zero-dynamics with portrait entry speeds chosen from the last answer's
-   * interval; if this answer moved the interval or Z*, ask once more with speeds from it. */
-  async _analyse(opts) {
-    const speeds = this.result ? this._entrySpeeds(this.result) : [];
-    let zd = await api.post("/api/zero-dynamics", this.zeroDynamicsRequest(speeds), opts);
-    const fresh = this._entrySpeeds(zd);
-    if (!sameSpeeds(speeds, fresh)) zd = await api.post("/api/zero-dynamics", this.zeroDynamicsRequest(fresh), opts);
-    return zd;
+  /** The portrait once more with entry speeds from the last answer, if they moved. */
+  async _refine(seq, speeds, opts) {
+    const fresh = this._entrySpeeds(this.result);
+    if (sameSpeeds(speeds, fresh)) return;
+    const again = await api.post("/api/zero-dynamics", this.zeroDynamicsRequest(fresh), opts);
+    if (seq === this.seq) this._show(again);
+  }
+
+  /** A drag ended: its last answer's portrait gets the speeds it asks for. */
+  async _dragEnded() {
+    if (this._inFlight || !this.result || !this.available.zd) return; // that analysis refines
+    const seq = this.seq, speeds = this.result.portrait.map((c) => c.z0);
+    this.root.dataset.busy = "true";
+    try {
+      await this._refine(seq, speeds, {});
+    } catch (err) {
+      if (seq === this.seq) setStatus(this.status, err.message, "error");
+    } finally {
+      if (seq === this.seq) delete this.root.dataset.busy;
+    }
   }
 
   _clearErrors() {
