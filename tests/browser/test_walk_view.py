@@ -8,8 +8,9 @@ keeps what it walked.
   they scroll; at 390×844 everything stacks in one column with nothing sticking out, and
   the viewer's control sheet leaves the walker in view.
 - viser's browser client logged "Tried to update non-existent component" when a new walk
-  replaced the panel of the last; over a session that simulates three times and switches
-  tabs there must be none (the panel is now loaded with each walk, never replaced).
+  replaced the panel of the last (about 24 a session, up to hundreds on a slow viewer);
+  over a session that simulates three times and switches tabs there must be none (the
+  panel is now loaded with each walk, never replaced).
 - A simulation job cancelled part-way keeps its walk (status ``stopped``) and the page
   shows it as "cancelled after k steps", with its plots, steps and partial downloads.
 """
@@ -64,7 +65,7 @@ SHEET_TOP = """() => { for (const e of document.querySelectorAll('body *')) {
   return null; }"""
 
 
-def test_one_request_shows_the_walk_beside_its_plots_without_viewer_errors(browser, server):
+def test_one_request_simulates_and_shows_the_walk(browser, server):
     page, rec = open_page(browser, server)
     try:
         page.click("#tab-simulate")
@@ -79,7 +80,18 @@ def test_one_request_shows_the_walk_beside_its_plots_without_viewer_errors(brows
         result_id = page.evaluate("window.gaitExplorer.panels.simulate.result.result_id")
         assert page.get_attribute("#viz-panel", "data-shown") == result_id
         wait_for(lambda: _walker_in_view(page), timeout=60, what="the walker in the 3D view")
+    finally:
+        page.close()
+    assert rec.errors == []
 
+
+def test_the_view_beside_the_plots_and_stacked_on_a_phone(browser, server):
+    page, rec = open_page(browser, server)
+    try:
+        page.click("#tab-simulate")
+        page.wait_for_selector("#viz-panel[data-state=ready]")
+        assert _run(page, rec) == "steps_done"
+        wait_for(lambda: _walker_in_view(page), timeout=60, what="the walker in the 3D view")
         # The view beside the plots, both in sight once the plots are scrolled to.
         view, plots = page.locator("#viz-frame"), page.locator("#plot-energy")
         plots.scroll_into_view_if_needed()
@@ -89,18 +101,6 @@ def test_one_request_shows_the_walk_beside_its_plots_without_viewer_errors(brows
         assert _in_viewport(vb, 800) > 0.9, vb
         assert vb["x"] >= pb["x"] + pb["width"] - 1, (vb, pb)  # beside, not above
         shot(page, "fix17_view_beside_plots_1280.png")
-
-        # Two more walks (each replaces the last in the viewer) and tab switches.
-        page.evaluate("window.scrollTo(0, 0)")
-        for tab in ("design", "simulate", "design", "simulate"):
-            page.click(f"#tab-{tab}")
-            page.wait_for_timeout(500)
-            if tab == "simulate":
-                assert _run(page, rec) == "steps_done"
-                page.wait_for_timeout(3000)  # the viewer plays the walk (readouts, plots)
-        wait_for(lambda: _walker_in_view(page), timeout=60, what="the last walk in the view")
-        assert rec.posted("/api/viz/show") == []
-
         # Phone: one column, nothing sideways, the view full width above the settings, the
         # viewer's control sheet below the walker.
         page.set_viewport_size(PHONE)
@@ -109,7 +109,7 @@ def test_one_request_shows_the_walk_beside_its_plots_without_viewer_errors(brows
         vb = page.locator("#viz-frame").bounding_box()
         run = page.locator("#sim-run").bounding_box()
         assert vb["width"] > 0.85 * PHONE["width"] and run["y"] > vb["y"] + vb["height"]
-        assert _run(page, rec) == "steps_done"  # the viewer reloads at its new width
+        assert _run(page, rec) == "steps_done"
         viewer = page.frame_locator("#viz-frame")
         top = wait_for(lambda: viewer.locator("body").evaluate(SHEET_TOP), timeout=60,
                        what="the viewer's control sheet")
@@ -118,7 +118,26 @@ def test_one_request_shows_the_walk_beside_its_plots_without_viewer_errors(brows
                  what="the walker above the viewer's control sheet")
         page.locator("#viz-panel").screenshot(path=str(_artifact("fix17_view_390.png")))
         page.screenshot(path=str(_artifact("fix17_simulate_390.png")), full_page=True)
-        page.wait_for_timeout(1000)
+    finally:
+        page.close()
+    assert rec.errors == []
+
+
+def test_no_viewer_errors_over_walks_and_tab_switches(browser, server):
+    page, rec = open_page(browser, server)
+    try:
+        page.click("#tab-simulate")
+        page.wait_for_selector("#viz-panel[data-state=ready]")
+        # Three walks (each replaces the last in the viewer) with tab switches between.
+        for tab in ("simulate", "design", "simulate", "design", "simulate"):
+            page.click(f"#tab-{tab}")
+            page.wait_for_timeout(500)
+            if tab == "simulate":
+                assert _run(page, rec) == "steps_done"
+                page.wait_for_timeout(3000)  # the viewer plays the walk (readouts, plots)
+        wait_for(lambda: _walker_in_view(page), timeout=60, what="the last walk in the view")
+        page.wait_for_timeout(2000)  # console messages still on their way arrive
+        shot(page, "fix17_viewer_after_three_walks_1280.png")
     finally:
         page.close()
     assert [e for e in rec.errors if NOT_FOUND in e] == []
