@@ -47,6 +47,33 @@ def test_a_stored_walk_is_the_simulation(client, walk_id):
     assert walk.simulation.status == "steps_done"
 
 
+def test_the_store_reads_a_walk_as_its_arrays(client, walk_id):
+    # ResultStore.walk reads the walk's arrays by name, the same as the in-memory result's.
+    store = client.app.state.services.store
+    read, fresh = store.walk(walk_id), stored_walk(store.get(walk_id))
+    for name in ("t", "q", "dq", "energy", "stance_foot", "step"):
+        assert np.array_equal(getattr(read.simulation, name), getattr(fresh.simulation, name))
+    assert read.terrain == fresh.terrain and read.model == fresh.model
+    assert store.walk("0" * 32) is None
+
+
+def test_a_simulation_names_the_session_that_shows_it(client):
+    port = client.get("/api/viz").json()["port"]
+    ws = WsClient(port, "/session/page0123456789")
+    try:
+        wait_for(lambda: client.get("/api/viz").json()["clients"], what="a client")
+        r = client.post("/api/simulate?show=page0123456789", json=WALK)
+        assert r.status_code == 200, r.text
+        # One request: the response is the walk, and the session's viewer is sent it.
+        wait_for(lambda: set(WALKER) <= {m.get("name") for m in ws.snapshot()},
+                 what="the walker's scene nodes")
+        assert "show" not in r.json()["request"]  # the stored request reproduces the walk
+        r = client.post("/api/simulate?show=no", json=WALK)
+        assert r.status_code == 422 and "show" in r.text
+    finally:
+        ws.close()
+
+
 def test_show_sends_the_walk_to_a_connected_viewer(client, walk_id):
     port = client.get("/api/viz").json()["port"]
     ws = WsClient(port)
