@@ -41,8 +41,13 @@ SUFFIXES = (".json", ".npz", ".csv", ".viser", ".html")
 
 #: The 3D view's arrays of a walk and the table columns each is taken from.
 WALK_ARRAYS: dict[str, tuple[str, ...]] = {
-    "t": ("t",), "step": ("step",), "q": ("q1", "q2"), "dq": ("dq1", "dq2"),
-    "energy": ("energy",), "stance_foot": ("stance_foot_x", "stance_foot_y")}
+    "t": ("t",),
+    "step": ("step",),
+    "q": ("q1", "q2"),
+    "dq": ("dq1", "dq2"),
+    "energy": ("energy",),
+    "stance_foot": ("stance_foot_x", "stance_foot_y"),
+}
 
 
 def new_id() -> str:
@@ -87,31 +92,46 @@ def walk_arrays(output: Output) -> dict[str, np.ndarray]:
     table, or ``walk.samples`` when the table is something else (a limit cycle's)."""
     assert output.walk is not None
     source = output.table if output.walk.samples is None else output.walk.samples
-    columns = (output.columns if output.walk.samples is None
-               else TRAJECTORY_COLUMNS[:np.shape(source)[-1]])
+    columns = (
+        output.columns
+        if output.walk.samples is None
+        else TRAJECTORY_COLUMNS[: np.shape(source)[-1]]
+    )
     return _arrays_of_table(np.asarray(source, dtype=float), tuple(columns))
 
 
 def _arrays_of_table(table: np.ndarray, columns: tuple[str, ...]) -> dict[str, np.ndarray]:
     col = {name: i for i, name in enumerate(columns)}
     table = table.reshape(-1, len(columns))
-    return {name: (table[:, col[names[0]]] if len(names) == 1
-                   else table[:, [col[n] for n in names]])
-            for name, names in WALK_ARRAYS.items()}
+    return {
+        name: (table[:, col[names[0]]] if len(names) == 1 else table[:, [col[n] for n in names]])
+        for name, names in WALK_ARRAYS.items()
+    }
 
 
-def _walk(arrays: dict[str, np.ndarray], summary: dict[str, Any], model: CompassGait,
-          terrain: Terrain, footholds: np.ndarray | None) -> StoredWalk:
-    samples = Samples(**arrays, status=str(summary.get("status", "")),
-                      message=str(summary.get("message", "")))
+def _walk(
+    arrays: dict[str, np.ndarray],
+    summary: dict[str, Any],
+    model: CompassGait,
+    terrain: Terrain,
+    footholds: np.ndarray | None,
+) -> StoredWalk:
+    samples = Samples(
+        **arrays, status=str(summary.get("status", "")), message=str(summary.get("message", ""))
+    )
     return StoredWalk(samples, terrain, model, footholds)
 
 
 def stored_walk(output: Output) -> StoredWalk:
     """The walk of an :class:`Output` in memory, as :meth:`ResultStore.walk` reads it."""
     assert output.walk is not None
-    return _walk(walk_arrays(output), output.summary, output.walk.model, output.walk.terrain,
-                 output.walk.footholds)
+    return _walk(
+        walk_arrays(output),
+        output.summary,
+        output.walk.model,
+        output.walk.terrain,
+        output.walk.footholds,
+    )
 
 
 def _walk_row(walk: WalkContext | None) -> dict[str, Any] | None:
@@ -152,8 +172,9 @@ class ResultStore:
         if output.walk is not None and output.walk.samples is not None:
             arrays["samples"] = np.asarray(output.walk.samples, dtype=float)
         if output.walk is not None:
-            arrays.update({f"walk_{k}": np.ascontiguousarray(v)
-                           for k, v in walk_arrays(output).items()})
+            arrays.update(
+                {f"walk_{k}": np.ascontiguousarray(v) for k, v in walk_arrays(output).items()}
+            )
         size = len(output.json) + sum(a.nbytes for a in arrays.values())
         if size > self.max_bytes:
             return False
@@ -245,15 +266,21 @@ class ResultStore:
                 else:  # stored before the walk's arrays were kept by name
                     samples = "samples" in z.files
                     source = z["samples"] if samples else z["table"]
-                    columns = (TRAJECTORY_COLUMNS[:source.shape[-1]] if samples
-                               else tuple(row["columns"]))
+                    columns = (
+                        TRAJECTORY_COLUMNS[: source.shape[-1]] if samples else tuple(row["columns"])
+                    )
                     arrays = _arrays_of_table(source, columns)
                 footholds = z["footholds"] if "footholds" in z.files else None
         except (OSError, ValueError, KeyError):  # its files went missing: forget the row
             self.forget(result_id)
             return None
-        return _walk(arrays, dict(row["summary"]), CompassGait(**w["model"]),
-                     terrain_from_dict(w["terrain"]), footholds)
+        return _walk(
+            arrays,
+            dict(row["summary"]),
+            CompassGait(**w["model"]),
+            terrain_from_dict(w["terrain"]),
+            footholds,
+        )
 
     def json_path(self, result_id: str) -> Path:
         return self._path(result_id, ".json")
