@@ -7,9 +7,28 @@ from typing import Any, Literal
 
 from pydantic import BaseModel, Field, model_validator
 
-from gaitcore import GuardRule, WalkStatus
+from gaitcore import (
+    CompassGait,
+    GuardRule,
+    Simulation,
+    StepRecord,
+    Terrain,
+    WalkStatus,
+    to_drake,
+)
 from gaitcore.hybrid.simulate import MAX_TIME
-from server.api.schemas.common import Coordinate, ModelParameters, ModelSpec, Pair, Request, State
+from server.api.schemas.common import (
+    Coordinate,
+    ModelParameters,
+    ModelSpec,
+    Pair,
+    Request,
+    State,
+    build_model,
+    model_out,
+    pair,
+    pairs,
+)
 from server.api.schemas.controller import ControllerSpec, PassiveController
 from server.api.schemas.terrain import FlatTerrain, TerrainSpec
 
@@ -98,6 +117,25 @@ class SimulateRequest(Request):
             self.sample_dt = t_max / MAX_SAMPLES
         return self
 
+    def task_args(self, result_id: str) -> tuple[Any, ...]:
+        """The arguments of :func:`server.compute.tasks.walks.run_simulation`, the same for
+        the HTTP routes and the command line. Raises gaitcore's ValueError for input only
+        it can judge (the routes turn it into a 422)."""
+        from server.compute.recipes import OnConstraintStart, VHCFactory
+
+        model = build_model(self.model)
+        terrain = self.terrain.build()
+        controller = self.controller.build(model)
+        if self.start is not None:
+            assert isinstance(controller, VHCFactory)  # _one_start checked
+            start: Any = OnConstraintStart(controller.constraint_for(0),
+                                           controller.constraint_for(1), self.start.z0)
+        else:
+            assert self.state is not None
+            start = self.state.seed()
+        request = self.model_dump(mode="json", exclude_unset=True)
+        return model, start, terrain, controller, self.core_options(), request, result_id
+
     def core_options(self) -> dict[str, Any]:
         """Keyword arguments of gaitcore.hybrid.simulate besides model, state and controller."""
         return dict(steps=self.steps, t_max=self.effective_t_max,
@@ -125,6 +163,17 @@ class StepOut(BaseModel):
     dq_post: Pair
     impulse: Pair = Field(description="ground impulse on the landing foot, world [N·s]")
     energy_lost: float = Field(description="kinetic energy lost at impact [J]")
+
+    @classmethod
+    def from_core(cls, rec: StepRecord) -> StepOut:
+        states: dict[str, Any] = {name: pair(getattr(rec, name)) for name in (
+            "q_start", "dq_start", "q_pre", "dq_pre", "q_post", "dq_post", "impulse")}
+        return cls.model_construct(
+            index=int(rec.index), t_start=float(rec.t_start), t_impact=float(rec.t_impact),
+            duration=float(rec.duration), stance_foot=pair(rec.stance_foot),
+            foothold=pair(rec.foothold), step_length=float(rec.step_length),
+            step_dx=float(rec.step_dx), step_dy=float(rec.step_dy),
+            **states, energy_lost=float(rec.energy_lost))
 
 
 class FinalState(BaseModel):
@@ -164,3 +213,21 @@ class SimulateResult(BaseModel):
     request: dict[str, Any] | None = Field(
         default=None, description="the request that produced this walk (model, controller, "
                                   "start, terrain, steps): POST it again to reproduce the run")
+
+    @classmethod
+    def from_core(cls, sim: Simulation, model: CompassGait, terrain: Terrain, result_id: str,
+                  request: dict[str, Any] | None = None) -> SimulateResult:
+        """A simulation's response, built without validating it again (gaitcore made it;
+        the request was validated at the boundary)."""
+        return cls.model_construct(
+            request=request, result_id=result_id, status=sim.status.value,
+            message=sim.message, ok=bool(sim.ok), model=model_out(model),
+            terrain=terrain.to_dict(), steps=[StepOut.from_core(r) for r in sim.steps],
+            final=FinalState.model_construct(
+                q=pair(sim.q_final), dq=pair(sim.dq_final),
+                drake_state=tuple(to_drake(sim.q_final, sim.dq_final).tolist()),
+                stance_foot=pair(sim.stance_foot_final), t=float(sim.t_final)),
+            trajectory=Trajectory.model_construct(
+                t=sim.t.tolist(), step=sim.step.astype(int).tolist(), q=pairs(sim.q),
+                dq=pairs(sim.dq), torque=sim.torque.tolist(), energy=sim.energy.tolist(),
+                stance_foot=pairs(sim.stance_foot)))
