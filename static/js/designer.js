@@ -549,36 +549,6 @@ export class Designer extends EventTarget {
     return [...new Set(out)].filter((v) => v > 0 && v <= 1e4).sort((a, b) => a - b);
   }
 
-  /** The pointwise feasible band of Z at each θ from the affine torque and force
-   * coefficients: Z > 0, |u| ≤ u_max, F_n ≥ F_min, |F_t| ≤ μ F_n. */
-  _band(zd) {
-    const d = this.store.s.design;
-    const lo = [], hi = [];
-    for (let i = 0; i < zd.theta.length; i++) {
-      let a = 0, b = Infinity;
-      const cut = (qz, q0) => { // qz Z + q0 ≤ 0
-        if (qz > 0) b = Math.min(b, -q0 / qz);
-        else if (qz < 0) a = Math.max(a, -q0 / qz);
-        else if (q0 > 0) b = -Infinity;
-      };
-      if (d.u_max) {
-        cut(zd.torque_z[i], zd.torque_0[i] - d.u_max);
-        cut(-zd.torque_z[i], -zd.torque_0[i] - d.u_max);
-      }
-      if (d.min_normal_force !== null && d.min_normal_force !== undefined && d.min_normal_force !== "") {
-        cut(-zd.normal_force_z[i], d.min_normal_force - zd.normal_force_0[i]);
-      }
-      if (d.mu !== null && d.mu !== undefined && d.mu !== "") {
-        const [tz, t0, nz, n0] = [zd.tangential_force_z[i], zd.tangential_force_0[i], zd.normal_force_z[i], zd.normal_force_0[i]];
-        cut(tz - d.mu * nz, t0 - d.mu * n0);
-        cut(-tz - d.mu * nz, -t0 - d.mu * n0);
-      }
-      lo.push(a);
-      hi.push(b);
-    }
-    return { lo, hi };
-  }
-
   _portrait(zd) {
     const iv = zd.admissible, star = zd.fixed_point.z_star;
     const admissible = (z) => iv.feasible && z > iv.z_lo && (iv.z_hi === null || z < iv.z_hi);
@@ -588,11 +558,13 @@ export class Designer extends EventTarget {
       dash: admissible(z0) ? undefined : [5, 4], width: z0 === star ? 2.5 : 1.5,
       stroke: z0 === star ? "#c92a2a" : undefined,
     }));
-    const band = this._band(zd);
+    // The speeds allowed at each θ under the limits, as the API gives them (feasible_band;
+    // z_hi null: nothing bounds Z above there).
+    const band = zd.feasible_band;
     const big = 1e9;
     this.portraitShade = [
-      { x: zd.theta, lo: zd.theta.map(() => -big), hi: band.lo, fill: "rgba(201, 42, 42, 0.14)" },
-      { x: zd.theta, lo: band.hi.map((v) => (Number.isFinite(v) ? v : big)), hi: zd.theta.map(() => big), fill: "rgba(201, 42, 42, 0.14)" },
+      { x: zd.theta, lo: zd.theta.map(() => -big), hi: band.z_lo.map((v) => v ?? 0), fill: "rgba(201, 42, 42, 0.14)" },
+      { x: zd.theta, lo: band.z_hi.map((v) => v ?? big), hi: zd.theta.map(() => big), fill: "rgba(201, 42, 42, 0.14)" },
     ];
     this.portraitPlot.plot.destroy();
     this.plots.portrait.replaceChildren();
@@ -622,25 +594,20 @@ export class Designer extends EventTarget {
     this.portraitPlot.plot.redraw();
   }
 
+  /** The restricted return map Z⁺ₖ ↦ Z⁺ₖ₊₁ as the API evaluates it (return_map), with Z*
+   * marked at the point where the API reports it, and the inadmissible speeds shaded. */
   _returnMap(zd) {
-    const delta = zd.impact.delta, G = zd.Gamma_f, P = zd.Psi_f;
-    if (G === null || P === null) return this.mapPlot.setData([], [[], [], []]);
-    const d2 = delta * delta;
+    const rm = zd.return_map;
+    if (!rm || !rm.z.length || zd.Gamma_f === null) return this.mapPlot.setData([], [[], [], []]);
     const iv = zd.admissible, star = zd.fixed_point.z_star;
-    const ends = [iv.z_lo, iv.z_hi, star].filter((v) => v !== null && v > 0);
-    const top = 1.6 * Math.max(0.1, ...ends);
-    const xs = Array.from({ length: 61 }, (_, i) => (i / 60) * top);
-    if (star !== null && star > 0 && star < top) xs.push(star);
-    xs.sort((a, b) => a - b);
-    // Z⁺ₖ₊₁ = δ²(Γ_f Z⁺ₖ + Ψ_f): the API's δ, Γ_f, Ψ_f, and Z* marked where it reports it.
-    const map = xs.map((z) => d2 * (G * z + P));
+    const xs = rm.z, top = xs[xs.length - 1];
     const point = xs.map((z) => (z === star ? z : null));
     const lo = iv.feasible ? iv.z_lo : top, hi = iv.feasible && iv.z_hi !== null ? iv.z_hi : Infinity;
     this.mapShade = [
       { x: [0, lo], lo: [-1e9, -1e9], hi: [1e9, 1e9], fill: "rgba(201, 42, 42, 0.14)" },
       ...(Number.isFinite(hi) && hi < top ? [{ x: [hi, top], lo: [-1e9, -1e9], hi: [1e9, 1e9], fill: "rgba(201, 42, 42, 0.14)" }] : []),
     ];
-    this.mapPlot.setData(xs, [map, xs, point]);
+    this.mapPlot.setData(xs, [rm.z_next, xs, point]);
   }
 
   _readout(zd) {

@@ -88,9 +88,6 @@ JS_FORMULAS = {
 }
 
 
-@pytest.mark.xfail(strict=True, reason="static/js/designer.js still draws its own band and "
-                                       "return map; it switches to the API's feasible_band, "
-                                       "return_map and step_iterates (then drop this mark)")
 def test_the_browser_writes_no_physics_formula():
     found = [f"{_rel(p)}: {name}" for p in SCRIPTS for name, pattern in JS_FORMULAS.items()
              if pattern.search(p.read_text(encoding="utf-8"))]
