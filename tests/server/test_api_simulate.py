@@ -151,3 +151,26 @@ def test_unknown_result_is_404(client):
     for suffix in ("json", "csv"):
         r = client.get(f"/api/results/0123456789abcdef.{suffix}")
         assert r.status_code == 404 and "no stored result" in r.json()["message"]
+
+
+def test_ground_reaction_and_tracking_error_per_sample(client):
+    from gaitcore import hzd_gait
+
+    body = {"steps": 3, "start": {"on_constraint": True},
+            "controller": {"kind": "vhc", "constraint": {"kind": "gait", "name": "flat"},
+                           "kp": 2500.0, "kd": 100.0}}
+    r = client.post("/api/simulate", json=body)
+    assert r.status_code == 200, r.text
+    tr = r.json()["trajectory"]
+    n = len(tr["t"])
+    assert len(tr["ground_reaction"]) == n and len(tr["outputs"]) == n
+    # The tracking error is y = q2 − φ(q1), evaluated independently from the gait's
+    # curve at the reported samples (to round-off: both are one double evaluation).
+    q = np.array(tr["q"])
+    phi = hzd_gait("flat").constraint.phi(q[:, 0])
+    np.testing.assert_allclose(np.array(tr["outputs"])[:, 0], q[:, 1] - phi, atol=1e-9)
+    # The stance foot is pressed on the flat ground while it walks: F_y > 0 throughout.
+    assert min(f[1] for f in tr["ground_reaction"]) > 0.0
+    passive = client.post("/api/simulate", json={"state": START, "steps": 2, "terrain": {
+        "kind": "slope", "angle": 0.0525}}).json()["trajectory"]
+    assert passive["outputs"] is None and len(passive["ground_reaction"]) == len(passive["t"])

@@ -196,6 +196,12 @@ class Trajectory(BaseModel):
     torque: list[float] = Field(description="hip torque [N·m]")
     energy: list[float] = Field(description="total mechanical energy [J]")
     stance_foot: list[Pair]
+    ground_reaction: list[Pair] | None = Field(
+        None, description="force of the ground on the stance foot (F_x, F_y) [N], world frame "
+                          "(x forward, y up)")
+    outputs: list[list[float]] | None = Field(
+        None, description="tracking error y = q2 − φ(q1) [rad] of the constraint controller, "
+                          "one row per sample; null for the passive walker")
 
 
 class SimulateResult(BaseModel):
@@ -230,4 +236,7 @@ class SimulateResult(BaseModel):
             trajectory=Trajectory.model_construct(
                 t=sim.t.tolist(), step=sim.step.astype(int).tolist(), q=pairs(sim.q),
                 dq=pairs(sim.dq), torque=sim.torque.tolist(), energy=sim.energy.tolist(),
-                stance_foot=pairs(sim.stance_foot)))
+                stance_foot=pairs(sim.stance_foot),
+                ground_reaction=(None if sim.ground_reaction is None
+                                 else pairs(sim.ground_reaction)),
+                outputs=None if sim.outputs is None else sim.outputs.tolist()))
