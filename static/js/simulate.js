@@ -64,7 +64,8 @@ export class Simulate extends EventTarget {
     this.status = el("p", { class: "status", id: "sim-status", role: "status", "aria-live": "polite", hidden: true });
     this.downloads = el("div", { class: "actions", id: "sim-downloads", hidden: true });
     this.plots = { energy: el("div", { class: "plot", id: "plot-energy" }), rates: el("div", { class: "plot", id: "plot-rates" }),
-                   iterates: el("div", { class: "plot", id: "plot-iterates" }), torque: el("div", { class: "plot", id: "plot-torque" }) };
+                   iterates: el("div", { class: "plot", id: "plot-iterates" }), torque: el("div", { class: "plot", id: "plot-torque" }),
+                   tracking: el("div", { class: "plot", id: "plot-tracking" }), reaction: el("div", { class: "plot", id: "plot-reaction" }) };
     this.table = el("table", { id: "step-table", class: "steps" });
     this.prevPage = el("button", { type: "button", class: "secondary", id: "step-prev", text: "← Previous steps",
                                    onclick: () => this._table(this.steps, this.stepPage - 1) });
@@ -83,7 +84,11 @@ export class Simulate extends EventTarget {
         el("figure", { class: "card" }, el("figcaption", { text: "Joint rates" }), this.plots.rates),
         el("figure", { class: "card" }, el("figcaption", { text: "Step to step: the stance rate θ̇⁺ₖ just after each foot strike "
                                                                   + "(constant on a limit cycle)" }), this.plots.iterates),
-        el("figure", { class: "card" }, el("figcaption", { text: "Hip torque u (0 for the passive walker)" }), this.plots.torque)),
+        el("figure", { class: "card" }, el("figcaption", { text: "Hip torque u (0 for the passive walker)" }), this.plots.torque),
+        this.trackingFigure = el("figure", { class: "card" },
+          el("figcaption", { text: "Tracking error y = q2 − φ(q1) of the constraint controller" }), this.plots.tracking),
+        el("figure", { class: "card" }, el("figcaption", { text: "Ground reaction on the stance foot (world frame: x forward, y up)" }),
+          this.plots.reaction)),
       el("div", { class: "card table-wrap" }, el("h3", { text: "Steps" }), this.table, this.pager));
     this.energyPlot = linePlot(this.plots.energy, { x: { label: "t", unit: "s" }, y: { label: "E", unit: "J" },
                                                     series: [{ label: "energy" }] });
@@ -93,6 +98,10 @@ export class Simulate extends EventTarget {
                                                        series: [{ label: "θ̇⁺ₖ", points: { show: true, size: 6 } }] });
     this.torquePlot = linePlot(this.plots.torque, { x: { label: "t", unit: "s" }, y: { label: "u", unit: "N·m" },
                                                     series: [{ label: "hip torque u" }] });
+    this.trackingPlot = linePlot(this.plots.tracking, { x: { label: "t", unit: "s" }, y: { label: "y", unit: "rad" },
+                                                        series: [{ label: "y = q2 − φ(q1)" }] });
+    this.reactionPlot = linePlot(this.plots.reaction, { x: { label: "t", unit: "s" }, y: { label: "F", unit: "N" },
+                                                        series: [{ label: "F_x (forward)" }, { label: "F_y (up)" }] });
     this._toggle();
     this.drawTerrain();
   }
@@ -218,6 +227,14 @@ export class Simulate extends EventTarget {
     this.iteratePlot.setData(result.steps.map((st) => st.index), [result.steps.map((st) => st.dq_post[0])]);
     this.plots.iterates.dataset.points = String(result.steps.length);
     this.torquePlot.setData(tr.t, [tr.torque]);
+    // The server's samples as they are: the tracking error exists for the constraint
+    // controller only; older servers send neither array.
+    this.trackingFigure.hidden = !tr.outputs;
+    this.trackingPlot.setData(tr.outputs ? tr.t : [], [tr.outputs ? tr.outputs.map((y) => y[0]) : []]);
+    const reaction = tr.ground_reaction || [];
+    this.reactionPlot.setData(reaction.length ? tr.t : [], [reaction.map((f) => f[0]), reaction.map((f) => f[1])]);
+    this.plots.reaction.dataset.points = String(reaction.length);
+    this.plots.tracking.dataset.points = String(tr.outputs ? tr.outputs.length : 0);
     this._table(result.steps);
     this.downloads.replaceChildren(
       el("a", { class: "button secondary", href: api.resultUrl(result.result_id, "csv"), download: "",

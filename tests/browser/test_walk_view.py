@@ -2,6 +2,8 @@
 and the plots are seen together, the viewer logs no errors, and a cancelled long walk
 keeps what it walked.
 
+- The Simulate tab plots each sample's tracking error y = q2 − φ(q1) (the constraint
+  controller) and the ground reaction on the stance foot, as the response gives them.
 - "Simulate" is one request: ``POST /api/simulate?show=<session>`` answers with the walk
   and plays it in the page's own view; the page sends no ``POST /api/viz/show`` after it.
 - At 1280×800 the 3D view stands beside the settings and plots and stays in sight while
@@ -80,6 +82,13 @@ def test_one_request_simulates_and_shows_the_walk(browser, server):
         result_id = page.evaluate("window.gaitExplorer.panels.simulate.result.result_id")
         assert page.get_attribute("#viz-panel", "data-shown") == result_id
         wait_for(lambda: _walker_in_view(page), timeout=60, what="the walker in the 3D view")
+        # Every sample's tracking error (the constraint controller's) and ground reaction.
+        n = page.evaluate("window.gaitExplorer.panels.simulate.result.trajectory.t.length")
+        assert page.get_attribute("#plot-tracking", "data-points") == str(n)
+        assert page.get_attribute("#plot-reaction", "data-points") == str(n)
+        assert page.is_visible("#plot-tracking")
+        page.locator("#plot-reaction").scroll_into_view_if_needed()
+        shot(page, "fix17_tracking_error_and_ground_reaction_1280.png")
     finally:
         page.close()
     assert rec.errors == []
