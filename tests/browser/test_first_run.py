@@ -14,8 +14,8 @@ from tests.ui_helpers import (
     scenario,
     shot,
     wait_for,
+    walker_in_view,
 )
-from tests.viz_helpers import hue_counts
 
 if chromium() is None:
     pytest.skip("Debian chromium is not installed (apt-get install chromium)",
@@ -41,11 +41,7 @@ def test_the_default_run_walks_and_the_trip_needs_harder_terrain(browser, server
         assert _run(page, rec) == "steps_done"
         assert "Walked" in page.text_content("#sim-status")
         assert page.locator("#step-table tbody tr").count() == steps
-        frame = page.locator("#viz-frame")
-        box = frame.bounding_box()
-        scene = (80, 160, int(box["width"]) - 360, int(box["height"]) - 5)
-        wait_for(lambda: hue_counts(frame.screenshot(), scene)["stance"] > 300, timeout=60,
-                 what="the walker in the 3D view")
+        wait_for(lambda: walker_in_view(page), timeout=60, what="the walker in the 3D view")
         shot(page, "fix4_default_run_walks_1280.png")
         # Another kind starts from values the walker walks, not the schema's defaults.
         page.select_option("#sim-terrain-kind", "stairs")
@@ -68,8 +64,6 @@ def test_the_default_run_walks_and_the_trip_needs_harder_terrain(browser, server
         phone_shot(page, "fix4_hard_terrain_stops_390.png")
     finally:
         page.close()
-    # Showing a new walk replaces the viewer's panel; viser 1.1.1's browser client then
-    # sometimes logs "Tried to update non-existent component" for the old or new panel's
-    # readouts (it applies a batch's GUI updates after the batch's adds and removals).
-    # That is the viewer's own log, not the page's; everything else must be clean.
-    assert [e for e in rec.errors if "non-existent component" not in e] == []
+    # The viewer's panel is loaded with each new walk, never replaced: no "Tried to update
+    # non-existent component" from viser's client, and nothing else either.
+    assert rec.errors == []

@@ -19,6 +19,7 @@ from tests.ui_helpers import (
     PHONE,
     chromium,
     scenario,
+    scene_box,
     settled,
     shot,
     wait_for,
@@ -194,10 +195,6 @@ def test_dragging_a_control_point_updates_the_portrait_and_the_interval(browser,
 
 #: Inside the iframe's screenshot: right of viser's software-rendering notice (top left)
 #: and left of its GUI panel (right).
-def _scene_box(width: int, height: int) -> tuple[int, int, int, int]:
-    return (0, 160, max(1, width - 360), height - 5)
-
-
 def test_simulate_on_blocks_plays_the_walk_in_the_3d_view(browser, server):
     page, rec = open_page(browser, server)
     try:
@@ -215,17 +212,15 @@ def test_simulate_on_blocks_plays_the_walk_in_the_3d_view(browser, server):
         assert result["message"] in status and result["status"] in status
         frame = page.locator("#viz-frame")
         frame.scroll_into_view_if_needed()
-        box = frame.bounding_box()
-        size = (int(box["width"]), int(box["height"]))
         def walker_drawn():
-            c = hue_counts(frame.screenshot(), _scene_box(*size))
+            c = hue_counts(frame.screenshot(), scene_box(page))
             return c if c["stance"] > 300 and c["terrain"] > 5000 else None
 
         counts = wait_for(walker_drawn, timeout=45, what="the walker in the 3D view")
         shot(frame, "ui_viz_walk.png")
         assert counts["stance"] > 300 and counts["terrain"] > 5000
         # The swing leg passes behind the stance leg at mid-stance: seen in some frame.
-        wait_for(lambda: hue_counts(frame.screenshot(), _scene_box(*size))["swing"] > 100,
+        wait_for(lambda: hue_counts(frame.screenshot(), scene_box(page))["swing"] > 100,
                  timeout=30, what="the orange swing leg")
         shot(page, "ui_simulate_1280.png")
     finally:

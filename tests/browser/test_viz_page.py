@@ -20,8 +20,11 @@ import pytest
 
 from tests.ui_helpers import (
     ARTIFACTS,
+    LAPTOP,
+    PHONE,
     chromium,
     open_page,
+    scene_box,
     shot,
     wait_for,
 )
@@ -72,13 +75,6 @@ def _simulated(page) -> None:
     page.wait_for_selector("#viz-panel[data-shown]", timeout=120_000)
 
 
-def _scene_box(frame) -> tuple[int, int, int, int]:
-    """The scene inside the viewer: right of its axes gizmo and software-rendering notice
-    (left), left of its GUI panel (right)."""
-    box = frame.bounding_box()
-    return (80, 160, max(81, int(box["width"]) - 360), int(box["height"]) - 5)
-
-
 def _parent_frames(page, n: int) -> None:
     """Wait until the page has drawn ``n`` more animation frames (a span of the page's own
     time, long or short as the machine allows)."""
@@ -101,16 +97,16 @@ def test_a_fresh_page_has_its_own_empty_view(browser, server):
         hint.wait_for(timeout=60_000)
         assert "POST" not in viewer_b.locator("body").text_content()
         shot(b, "fix3_fresh_page_empty_view_1280.png")
-        counts = hue_counts(frame_b.screenshot(), _scene_box(frame_b))
+        counts = hue_counts(frame_b.screenshot(), scene_box(b))
         assert counts["stance"] < 50 and counts["terrain"] < 50, counts
         # The first page still plays its own walk.
         frame_a = a.locator("#viz-frame")
-        wait_for(lambda: hue_counts(frame_a.screenshot(), _scene_box(frame_a))["stance"] > 300,
+        wait_for(lambda: hue_counts(frame_a.screenshot(), scene_box(a))["stance"] > 300,
                  timeout=60, what="page A's walker")
         # Page B's own run reaches page B's view.
         b.click("#sim-run")
         b.wait_for_selector("#viz-panel[data-shown]", timeout=120_000)
-        wait_for(lambda: hue_counts(frame_b.screenshot(), _scene_box(frame_b))["stance"] > 300,
+        wait_for(lambda: hue_counts(frame_b.screenshot(), scene_box(b))["stance"] > 300,
                  timeout=60, what="page B's walker")
         assert a.get_attribute("#viz-panel", "data-shown") != b.get_attribute(
             "#viz-panel", "data-shown")
@@ -161,9 +157,13 @@ def test_playback_never_blocks_the_page_and_pauses_when_unseen(browser, server):
 
         paused_while(lambda: page.click("#tab-design"), lambda: page.click("#tab-simulate"),
                      "on another tab")
+        # From 900 px the view stays in sight beside the plots (sticky); on a phone it
+        # scrolls away above them.
+        page.set_viewport_size(PHONE)
         paused_while(lambda: page.locator("#step-table").scroll_into_view_if_needed(),
                      lambda: page.locator("#viz-frame").scroll_into_view_if_needed(),
                      "scrolled off-screen")
+        page.set_viewport_size(LAPTOP)
         shot(page, "fix2_view_resumed_1280.png")
         hidden = """(h) => { Object.defineProperty(document, 'visibilityState',
                       { value: h ? 'hidden' : 'visible', configurable: true });

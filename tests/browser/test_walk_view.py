@@ -24,7 +24,16 @@ import urllib.request
 
 import pytest
 
-from tests.ui_helpers import PHONE, chromium, open_page, scenario, shot, wait_for
+from tests.ui_helpers import (
+    PHONE,
+    SHEET_TOP,
+    chromium,
+    open_page,
+    scenario,
+    shot,
+    wait_for,
+    walker_in_view,
+)
 from tests.viz_helpers import hue_counts
 
 if chromium() is None:
@@ -46,25 +55,15 @@ def _run(page, rec) -> str:
 
 
 def _walker_in_view(page, box=None) -> bool:
-    frame = page.locator("#viz-frame")
-    fb = frame.bounding_box()
-    box = box or (0, 0, int(fb["width"]), int(fb["height"]))
-    return hue_counts(frame.screenshot(), box)["stance"] > 150
+    if box is None:
+        return walker_in_view(page)
+    return hue_counts(page.locator("#viz-frame").screenshot(), box)["stance"] > 150
 
 
 def _in_viewport(box, height: int) -> float:
     """The fraction of ``box``'s height inside the viewport's rows [0, height)."""
     top, bottom = max(box["y"], 0.0), min(box["y"] + box["height"], float(height))
     return max(0.0, bottom - top) / box["height"]
-
-
-#: The bottom edge of the viewer's control sheet (viser's phone layout: a fixed panel at
-#: the bottom of the viewer), in the viewer's own pixels; None when it has none.
-SHEET_TOP = """() => { for (const e of document.querySelectorAll('body *')) {
-    const s = getComputedStyle(e);
-    if (s.position === 'fixed' && s.bottom === '0px' && e.getBoundingClientRect().height > 40)
-      return e.getBoundingClientRect().top; }
-  return null; }"""
 
 
 def test_one_request_simulates_and_shows_the_walk(browser, server):

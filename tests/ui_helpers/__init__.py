@@ -156,3 +156,28 @@ def phone_shot(page, name: str) -> None:
     page.wait_for_function(f"document.documentElement.scrollWidth <= {PHONE['width']}")
     ARTIFACTS.mkdir(exist_ok=True)
     (ARTIFACTS / name).write_bytes(page.screenshot(full_page=True))
+
+
+#: The top edge of the viewer's control sheet (viser's layout for a narrow viewer: a fixed
+#: panel at the bottom), in the viewer's own pixels; null when it has none.
+SHEET_TOP = """() => { for (const e of document.querySelectorAll('body *')) {
+    const s = getComputedStyle(e);
+    if (s.position === 'fixed' && s.bottom === '0px' && e.getBoundingClientRect().height > 40)
+      return e.getBoundingClientRect().top; }
+  return null; }"""
+
+
+def scene_box(page) -> tuple[int, int, int, int]:
+    """The part of the page's 3D view its controls leave uncovered: above the viewer's
+    control sheet when it has one (a narrow viewer), else the whole view."""
+    box = page.locator("#viz-frame").bounding_box()
+    top = page.frame_locator("#viz-frame").locator("body").evaluate(SHEET_TOP)
+    return (0, 0, int(box["width"]), int(top) if top else int(box["height"]))
+
+
+def walker_in_view(page, min_pixels: int = 150) -> bool:
+    """The 3D view shows the walker's stance leg where its controls leave it uncovered."""
+    from tests.viz_helpers import hue_counts
+
+    png = page.locator("#viz-frame").screenshot()
+    return hue_counts(png, scene_box(page))["stance"] > min_pixels
