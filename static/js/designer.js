@@ -143,6 +143,7 @@ export class Designer extends EventTarget {
     this.editorNode = el("div", { class: "plot editor-host" });
     this.editor = new BezierEditor(this.editorNode);
     this.editor.addEventListener("edit", (e) => this._coefficientsEdited(e.detail.coefficients));
+    this.editor.addEventListener("dragend", () => this._dragEnded());
     this.coeffList = el("p", { class: "coefficients mono", id: "gait-coefficients" });
     this.history = { undo: [], redo: [], at: 0 };
     this.undoButton = el("button", { type: "button", class: "secondary", id: "gait-undo", text: "↶ Undo", disabled: true,
@@ -423,6 +424,14 @@ export class Designer extends EventTarget {
     }
   }
 
+  /**
+   * One analysis: φ's samples (POST /api/constraints/evaluate) and the zero dynamics
+   * (POST /api/zero-dynamics), both for the same edit, drawn as soon as they answer. The
+   * portrait's entry speeds come from the last answer; when this answer moves the
+   * interval or Z* and no newer edit waits, the portrait is asked for once more with speeds
+   * from it (a second, later redraw; during a drag, once it ends), so an edit is drawn
+   * after one round trip.
+   */
   async _fetch() {
     if (!this.model.valid) {
       setStatus(this.status, "Fix the walker's parameters first: the numbers and plots below are for the last "
@@ -439,7 +448,8 @@ export class Designer extends EventTarget {
     try {
       const curve = this.available.evaluate
         ? api.post("/api/constraints/evaluate", { model: this.model.spec(), constraint, num: 201 }, opts) : null;
-      const analysis = this.available.zd ? this._analyse(opts) : null;
+      const speeds = this.result ? this._entrySpeeds(this.result) : [];
+      const analysis = this.available.zd ? api.post("/api/zero-dynamics", this.zeroDynamicsRequest(speeds), opts) : null;
       const [sampled, zd] = await Promise.all([curve, analysis]);
       if (seq !== this.seq) return;
       if (sampled) this.editor.setCurve(sampled);
@@ -447,6 +457,7 @@ export class Designer extends EventTarget {
       delete this.root.dataset.stale;
       this._clearErrors();
       setStatus(this.status, "");
+      if (zd && !this._pending && this.editor.dragging === null) await this._refine(seq, speeds, opts);
       this.root.dataset.seq = String(seq);
       this.root.dataset.state = zd ? "ok" : "curve-only";
     } catch (err) {
@@ -460,14 +471,26 @@ export class Designer extends EventTarget {
     }
   }
 
-  /** POST /api/zero-dynamics with portrait entry speeds chosen from the last answer's
-   * interval; if this answer moved the interval or Z*, ask once more with speeds from it. */
-  async _analyse(opts) {
-    const speeds = this.result ? this._entrySpeeds(this.result) : [];
-    let zd = await api.post("/api/zero-dynamics", this.zeroDynamicsRequest(speeds), opts);
-    const fresh = this._entrySpeeds(zd);
-    if (!sameSpeeds(speeds, fresh)) zd = await api.post("/api/zero-dynamics", this.zeroDynamicsRequest(fresh), opts);
-    return zd;
+  /** The portrait once more with entry speeds from the last answer, if they moved. */
+  async _refine(seq, speeds, opts) {
+    const fresh = this._entrySpeeds(this.result);
+    if (sameSpeeds(speeds, fresh)) return;
+    const again = await api.post("/api/zero-dynamics", this.zeroDynamicsRequest(fresh), opts);
+    if (seq === this.seq) this._show(again);
+  }
+
+  /** A drag ended: its last answer's portrait gets the speeds it asks for. */
+  async _dragEnded() {
+    if (this._inFlight || !this.result || !this.available.zd) return; // that analysis refines
+    const seq = this.seq, speeds = this.result.portrait.map((c) => c.z0);
+    this.root.dataset.busy = "true";
+    try {
+      await this._refine(seq, speeds, {});
+    } catch (err) {
+      if (seq === this.seq) setStatus(this.status, err.message, "error");
+    } finally {
+      if (seq === this.seq) delete this.root.dataset.busy;
+    }
   }
 
   _clearErrors() {
@@ -526,36 +549,6 @@ export class Designer extends EventTarget {
     return [...new Set(out)].filter((v) => v > 0 && v <= 1e4).sort((a, b) => a - b);
   }
 
-  /** The pointwise feasible band of Z at each θ from the affine torque and force
-   * coefficients: Z > 0, |u| ≤ u_max, F_n ≥ F_min, |F_t| ≤ μ F_n. */
-  _band(zd) {
-    const d = this.store.s.design;
-    const lo = [], hi = [];
-    for (let i = 0; i < zd.theta.length; i++) {
-      let a = 0, b = Infinity;
-      const cut = (qz, q0) => { // qz Z + q0 ≤ 0
-        if (qz > 0) b = Math.min(b, -q0 / qz);
-        else if (qz < 0) a = Math.max(a, -q0 / qz);
-        else if (q0 > 0) b = -Infinity;
-      };
-      if (d.u_max) {
-        cut(zd.torque_z[i], zd.torque_0[i] - d.u_max);
-        cut(-zd.torque_z[i], -zd.torque_0[i] - d.u_max);
-      }
-      if (d.min_normal_force !== null && d.min_normal_force !== undefined && d.min_normal_force !== "") {
-        cut(-zd.normal_force_z[i], d.min_normal_force - zd.normal_force_0[i]);
-      }
-      if (d.mu !== null && d.mu !== undefined && d.mu !== "") {
-        const [tz, t0, nz, n0] = [zd.tangential_force_z[i], zd.tangential_force_0[i], zd.normal_force_z[i], zd.normal_force_0[i]];
-        cut(tz - d.mu * nz, t0 - d.mu * n0);
-        cut(-tz - d.mu * nz, -t0 - d.mu * n0);
-      }
-      lo.push(a);
-      hi.push(b);
-    }
-    return { lo, hi };
-  }
-
   _portrait(zd) {
     const iv = zd.admissible, star = zd.fixed_point.z_star;
     const admissible = (z) => iv.feasible && z > iv.z_lo && (iv.z_hi === null || z < iv.z_hi);
@@ -565,11 +558,13 @@ export class Designer extends EventTarget {
       dash: admissible(z0) ? undefined : [5, 4], width: z0 === star ? 2.5 : 1.5,
       stroke: z0 === star ? "#c92a2a" : undefined,
     }));
-    const band = this._band(zd);
+    // The speeds allowed at each θ under the limits, as the API gives them (feasible_band;
+    // z_hi null: nothing bounds Z above there).
+    const band = zd.feasible_band;
     const big = 1e9;
     this.portraitShade = [
-      { x: zd.theta, lo: zd.theta.map(() => -big), hi: band.lo, fill: "rgba(201, 42, 42, 0.14)" },
-      { x: zd.theta, lo: band.hi.map((v) => (Number.isFinite(v) ? v : big)), hi: zd.theta.map(() => big), fill: "rgba(201, 42, 42, 0.14)" },
+      { x: zd.theta, lo: zd.theta.map(() => -big), hi: band.z_lo.map((v) => v ?? 0), fill: "rgba(201, 42, 42, 0.14)" },
+      { x: zd.theta, lo: band.z_hi.map((v) => v ?? big), hi: zd.theta.map(() => big), fill: "rgba(201, 42, 42, 0.14)" },
     ];
     this.portraitPlot.plot.destroy();
     this.plots.portrait.replaceChildren();
@@ -599,25 +594,20 @@ export class Designer extends EventTarget {
     this.portraitPlot.plot.redraw();
   }
 
+  /** The restricted return map Z⁺ₖ ↦ Z⁺ₖ₊₁ as the API evaluates it (return_map), with Z*
+   * marked at the point where the API reports it, and the inadmissible speeds shaded. */
   _returnMap(zd) {
-    const delta = zd.impact.delta, G = zd.Gamma_f, P = zd.Psi_f;
-    if (G === null || P === null) return this.mapPlot.setData([], [[], [], []]);
-    const d2 = delta * delta;
+    const rm = zd.return_map;
+    if (!rm || !rm.z.length || zd.Gamma_f === null) return this.mapPlot.setData([], [[], [], []]);
     const iv = zd.admissible, star = zd.fixed_point.z_star;
-    const ends = [iv.z_lo, iv.z_hi, star].filter((v) => v !== null && v > 0);
-    const top = 1.6 * Math.max(0.1, ...ends);
-    const xs = Array.from({ length: 61 }, (_, i) => (i / 60) * top);
-    if (star !== null && star > 0 && star < top) xs.push(star);
-    xs.sort((a, b) => a - b);
-    // Z⁺ₖ₊₁ = δ²(Γ_f Z⁺ₖ + Ψ_f): the API's δ, Γ_f, Ψ_f, and Z* marked where it reports it.
-    const map = xs.map((z) => d2 * (G * z + P));
+    const xs = rm.z, top = xs[xs.length - 1];
     const point = xs.map((z) => (z === star ? z : null));
     const lo = iv.feasible ? iv.z_lo : top, hi = iv.feasible && iv.z_hi !== null ? iv.z_hi : Infinity;
     this.mapShade = [
       { x: [0, lo], lo: [-1e9, -1e9], hi: [1e9, 1e9], fill: "rgba(201, 42, 42, 0.14)" },
       ...(Number.isFinite(hi) && hi < top ? [{ x: [hi, top], lo: [-1e9, -1e9], hi: [1e9, 1e9], fill: "rgba(201, 42, 42, 0.14)" }] : []),
     ];
-    this.mapPlot.setData(xs, [map, xs, point]);
+    this.mapPlot.setData(xs, [rm.z_next, xs, point]);
   }
 
   _readout(zd) {
