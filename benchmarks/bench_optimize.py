@@ -7,9 +7,10 @@ outputs: its straight swing leg needs the extra shape to clear the ground ahead 
 stance foot) and the compass gait (0.3 m/s, 0.3 m steps).
 
 Baseline, measured in the same run: one closed-form evaluation (the 61-point zero
-dynamics, δ and every constraint) and one simulated step of the same gait (DOP853 at
-rtol 1e-12 with the compiled controller): the optimiser's time is quoted as a number of
-each.
+dynamics, δ and every constraint) and one simulated step of the same gait
+(``gaitcore.simulate``, compiled, rtol 1e-12, the HZD controller in the kernel): the
+optimiser's time is quoted as a number of each. The 50-step check is ``gaitcore.simulate``
+too.
 
 Run: ``PYTHONPATH=. python benchmarks/bench_optimize.py [--repeats N]``.
 """
@@ -23,17 +24,20 @@ import time
 import numpy as np
 
 from benchmarks._timing import median_seconds
+from gaitcore.hybrid.simulate import GuardRule, simulate
 from gaitcore.model.presets import walker_preset
 from gaitcore.vhc.hzd_controller import HZDController
 from gaitcore.vhc.invariance import hzd_impact_factor
 from gaitcore.vhc.optimize import GaitLimits, _Problem, optimize_gait
-from tests.core.vhc.hzd_walk import walk
 
 CASES = {
     "rabbit": (dict(speed=0.75), GaitLimits(mu=0.6, min_clearance=0.1, torque_limits=150.0)),
     "three_link": (dict(speed=0.5, degree=6), GaitLimits(mu=0.6, min_clearance=None)),
     "goswami": (dict(speed=0.3, step_length=0.3), GaitLimits(mu=0.6, min_clearance=None)),
 }
+#: The torso walker's straight swing leg grazes the ground just past the stance foot: the
+#: guard counts strikes only 0.15 m ahead.
+RULES = {"three_link": GuardRule(min_step_length=0.15)}
 
 
 def timed_optimize(name: str, repeats: int):
@@ -76,15 +80,17 @@ def main() -> None:
             problem.evaluate(d)
 
         t_eval = median_seconds(one_eval, repeats=50)
-        guard = None  # the swing foot strikes the ground ahead of the stance foot
         ctrl = HZDController(walker, vc, kp=2500.0, kd=100.0)
         q0, dq0 = vc.state(vc.theta_plus, np.sqrt(gait.z_star))
-        t_step = median_seconds(lambda w=walker, ctrl=ctrl, q0=q0, dq0=dq0, guard=guard: walk(
-            w, ctrl, q0, dq0, 1, phase_guard=guard), repeats=3)
+        run = dict(controller=ctrl, sample_dt=None, rule=RULES.get(name, GuardRule()),
+                   rtol=1e-12, atol=1e-12, engine="compiled")
+        t_step = median_seconds(lambda w=walker, q0=q0, dq0=dq0, run=run: simulate(
+            w, q0, dq0, steps=1, **run), repeats=3)
         print(f"  baseline: one closed-form evaluation {1e3 * t_eval:.2f} ms, one simulated "
               f"step {1e3 * t_step:.1f} ms; the optimisation = {t / t_eval:.0f} evaluations "
               f"= {t / t_step:.0f} simulated steps")
-        steps, status = walk(walker, ctrl, q0, dq0, 50, phase_guard=guard)
+        sim = simulate(walker, q0, dq0, steps=50, **run)
+        steps, status = sim.steps, sim.status.value
         delta = hzd_impact_factor(walker, vc).delta
         z_minus = np.array([float(vc.c @ s.dq_pre) ** 2 for s in steps])
         err = np.max(np.abs(z_minus - gait.z_star / delta**2)) / gait.z_star

@@ -117,6 +117,7 @@ class JointPD:
         """``(target, kp, kd, u_max)``, each ``float64[m]`` (``inf``: no limit)."""
         self.check_size(m)
         u = math.inf if self.u_max is None else self.u_max
+        # mypy types a tuple of a generator as tuple[ndarray, ...], not as the four-tuple
         return tuple(np.broadcast_to(np.asarray(v, dtype=float), (m,)).copy()
                      for v in (self.target, self.kp, self.kd, u))  # type: ignore[return-value]
 
