@@ -14,6 +14,7 @@ from urllib.parse import urlparse
 
 import pytest
 
+from tests.reference import PASSIVE_FIXED_POINT, PASSIVE_PERIOD
 from tests.ui_helpers import (
     chromium,
     open_page,
@@ -29,7 +30,7 @@ if chromium() is None:
 playwright = pytest.importorskip("playwright.sync_api")
 
 #: Drake's passive fixed point on the 0.0525 rad slope (README reference values).
-PASSIVE = [-0.21877462, 0.32377462, 1.09286681, 0.37613459]
+PASSIVE = list(PASSIVE_FIXED_POINT)
 
 
 #: Served without the live 3D view (tests/browser/conftest.py).
@@ -74,7 +75,7 @@ def test_a_limit_cycle_search_is_a_job_and_no_cycle_is_said_so(browser, server, 
         page.click("#cycle-run")
         page.wait_for_selector("#view-cycle[data-state=converged]", timeout=120_000)
         assert float(page.get_attribute("#cycle-period", "data-value")) == pytest.approx(
-            0.73446062, abs=1e-6)
+            PASSIVE_PERIOD, abs=1e-6)
         assert page.is_visible("#cycle-downloads")
     finally:
         page.close()

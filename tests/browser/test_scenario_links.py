@@ -9,6 +9,7 @@ import json
 
 import pytest
 
+from tests.reference import PASSIVE_FIXED_POINT
 from tests.ui_helpers import (
     chromium,
     open_page,
@@ -24,7 +25,7 @@ if chromium() is None:
 playwright = pytest.importorskip("playwright.sync_api")
 
 #: Drake's passive fixed point on the 0.0525 rad slope (README reference values).
-PASSIVE = [-0.21877462, 0.32377462, 1.09286681, 0.37613459]
+PASSIVE = list(PASSIVE_FIXED_POINT)
 
 
 #: Served without the live 3D view (tests/browser/conftest.py).

@@ -13,6 +13,7 @@ from urllib.parse import urlparse
 import numpy as np
 import pytest
 
+from tests.reference import PASSIVE_PERIOD
 from tests.ui_helpers import (
     ARTIFACTS,
     LAPTOP,
@@ -295,7 +296,7 @@ def test_screenshots_of_each_view_and_the_phone_layout(browser, server):
         page.wait_for_selector("#cycle-period[data-value]", timeout=60_000)
         # The passive Goswami gait on the 0.0525 rad slope: the published step period.
         assert float(page.get_attribute("#cycle-period", "data-value")) == pytest.approx(
-            0.73446062, abs=1e-6)
+            PASSIVE_PERIOD, abs=1e-6)
         assert page.locator("#cycle-eigenvalues .eigenvalue").count() == 3
         shot(page, "ui_cycle_1280.png")
         page.click("#tab-plan")

@@ -14,6 +14,8 @@ import math
 import numpy as np
 import pytest
 
+from tests.reference import PASSIVE_FIXED_POINT
+
 pytest.importorskip("fastapi")
 
 from gaitcore import (
@@ -31,7 +33,7 @@ from tests.job_events import events
 from tests.server.conftest import app_settings, make_client
 
 MODEL = CompassGait.goswami()
-PASSIVE = [-0.21877462, 0.32377462, 1.09286681, 0.37613459]
+PASSIVE = list(PASSIVE_FIXED_POINT)
 
 
 @pytest.fixture(scope="module")

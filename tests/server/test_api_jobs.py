@@ -2,6 +2,8 @@
 
 import pytest
 
+from tests.reference import PASSIVE_PERIOD
+
 pytest.importorskip("fastapi")
 
 from gaitcore import CompassGait, Slope, from_drake, simulate
@@ -100,7 +102,7 @@ def test_limit_cycle_job_counts_return_map_evaluations(client):
     assert evs[-1]["job"]["progress"]["unit"] == "evaluations"
     assert evs[-1]["job"]["result_status"] == "converged"
     body = client.get(f"/api/results/{evs[-1]['job']['result_id']}.json").json()
-    assert body["period"] == pytest.approx(0.73446062, abs=1e-6)
+    assert body["period"] == pytest.approx(PASSIVE_PERIOD, abs=1e-6)
 
 
 def test_infeasible_start_fails_the_job_with_gaitcores_sentence(client):

@@ -3,13 +3,15 @@
 import numpy as np
 import pytest
 
+from tests.reference import PASSIVE_FIXED_POINT, PASSIVE_PERIOD
+
 pytest.importorskip("fastapi")
 
 from gaitcore import CompassGait, Flat, Slope, find_limit_cycle, from_drake
 
 GUESS = {"convention": "drake", "x": [-0.22, 0.32, 1.09, 0.38]}
 #: Drake's passive fixed point on the 0.0525 rad slope (README reference values).
-FIXED_POINT = [-0.21877462, 0.32377462, 1.09286681, 0.37613459]
+FIXED_POINT = list(PASSIVE_FIXED_POINT)
 
 
 
@@ -28,7 +30,7 @@ def test_passive_cycle_matches_gaitcore_and_the_published_values(client):
     assert body["eigenvalue_moduli"] == np.abs(cycle.eigenvalues).tolist()
     # Published values, with the README's tolerances.
     assert np.allclose(body["drake_state"], FIXED_POINT, atol=1e-6, rtol=0)
-    assert body["period"] == pytest.approx(0.73446062, abs=1e-6)
+    assert body["period"] == pytest.approx(PASSIVE_PERIOD, abs=1e-6)
     assert sorted(body["eigenvalue_moduli"])[0] == pytest.approx(0.131387, abs=1e-4)
 
 

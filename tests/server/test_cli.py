@@ -31,6 +31,7 @@ from gaitcore import (
     to_drake,
 )
 from server.cli.main import parser
+from tests.reference import PASSIVE_FIXED_POINT, PASSIVE_PERIOD
 
 ROOT = Path(__file__).resolve().parents[2]
 SCENARIOS = ROOT / "examples" / "scenarios"
@@ -160,8 +161,8 @@ def test_limit_cycle_is_the_published_one_and_gaitcores():
     body = cli_json("limit-cycle", "--scenario", PASSIVE)
     # Drake's / Goswami's passive gait on the 0.0525 rad slope (README reference values).
     np.testing.assert_allclose(body["drake_state"],
-                               [-0.21877462, 0.32377462, 1.09286681, 0.37613459], atol=1e-6)
-    assert abs(body["period"] - 0.73446062) < 1e-6 and body["stable"]
+                               PASSIVE_FIXED_POINT, atol=1e-6)
+    assert abs(body["period"] - PASSIVE_PERIOD) < 1e-6 and body["stable"]
     cycle = find_limit_cycle(CompassGait.goswami(), *from_drake([-0.2, 0.3, 1.0, 0.4]),
                              terrain=Slope(0.0525), rtol=1e-10, atol=1e-12)
     assert body["q"] == cycle.q.tolist() and body["iterations"] == cycle.iterations

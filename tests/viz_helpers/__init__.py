@@ -13,10 +13,11 @@ from pathlib import Path
 import numpy as np
 
 from gaitcore import Blocks, CompassGait, Slope, SteppingStones, from_drake, simulate
+from tests.reference import PASSIVE_FIXED_POINT
 
 ARTIFACTS = Path(__file__).resolve().parents[2] / "test-artifacts"
 #: Drake's passive fixed point on the 0.0525 rad slope (README reference values).
-PASSIVE = [-0.21877462, 0.32377462, 1.09286681, 0.37613459]
+PASSIVE = list(PASSIVE_FIXED_POINT)
 #: Risers halfway between the passive gait's footholds, 2.8 cm down each: a staircase
 #: the passive walker descends (found by trying heights; 2 cm and 3.5 cm trip it).
 EDGES = 0.27 + 0.536 * np.arange(8)

@@ -22,10 +22,11 @@ from gaitcore import (
 from gaitcore.hybrid.batch import simulate_batch
 from gaitcore.hybrid.controllers import JointPD
 from gaitcore.vhc.impact_factor import make_impact_invariant
+from tests.reference import PASSIVE_FIXED_POINT, PASSIVE_PERIOD
 
 MODEL = CompassGait.goswami()
 SLOPE = Slope(0.0525)
-FIXED = from_drake([-0.21877462, 0.32377462, 1.09286681, 0.37613459])
+FIXED = from_drake(PASSIVE_FIXED_POINT)
 
 
 def _section_states(rng, n, angle, spread):
@@ -104,10 +105,10 @@ def test_any_terrain_and_the_pd_law_walk_as_in_the_single_run_simulator():
 
 
 def test_the_published_gait_is_reproduced():
-    """From Drake's fixed point the batch repeats it: period 0.73446062 s (1e-7)."""
+    """From Drake's fixed point the batch repeats it: period PASSIVE_PERIOD s (1e-7)."""
     run = simulate_batch(MODEL, FIXED[0], FIXED[1], terrain=SLOPE, steps=3)
     assert run.walking.all()
-    np.testing.assert_allclose(run.step_time, 0.73446062, atol=1e-7)
+    np.testing.assert_allclose(run.step_time, PASSIVE_PERIOD, atol=1e-7)
     np.testing.assert_allclose(run.step_length, 0.53591932, atol=1e-7)
 
 

@@ -32,8 +32,9 @@ from gaitcore import (
 from gaitcore.hybrid import kernel
 from gaitcore.hybrid.compiled import problem
 from gaitcore.hybrid.terrain_kernel import contact_height, height, landable, slope, terrain_arrays
+from tests.reference import PASSIVE_FIXED_POINT
 
-CYCLE = from_drake([-0.21877462, 0.32377462, 1.09286681, 0.37613459])
+CYCLE = from_drake(PASSIVE_FIXED_POINT)
 PRESETS = {"seed": CompassGait.seed(), "goswami": CompassGait.goswami(),
            "heavy_hip": CompassGait.heavy_hip()}
 TERRAINS = {

@@ -14,10 +14,11 @@ from gaitcore import (
     simulate,
     to_drake,
 )
+from tests.reference import PASSIVE_FIXED_POINT, PASSIVE_PERIOD
 
 MODEL = CompassGait.goswami()
 SLOPE = Slope(0.0525)
-FIXED_POINT = np.array([-0.21877462, 0.32377462, 1.09286681, 0.37613459])
+FIXED_POINT = np.array(PASSIVE_FIXED_POINT)
 EIGENVALUES = np.array([-0.202216 - 0.543415j, -0.202216 + 0.543415j, 0.131387])
 
 
@@ -30,7 +31,7 @@ def test_passive_fixed_point_period_and_step_length_match_drake(cycle):
     assert cycle.converged and cycle.residual < 1e-10
     # Published to 8 decimals: 1e-6 is the tolerance, we land within ~4e-9.
     np.testing.assert_allclose(cycle.drake_state, FIXED_POINT, atol=1e-6)
-    assert abs(cycle.period - 0.73446062) < 1e-6
+    assert abs(cycle.period - PASSIVE_PERIOD) < 1e-6
     assert abs(cycle.step_length - 0.53591932) < 1e-6
 
 

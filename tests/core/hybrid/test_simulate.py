@@ -17,10 +17,11 @@ from gaitcore import (
     from_drake,
     simulate,
 )
+from tests.reference import PASSIVE_FIXED_POINT
 
 MODEL = CompassGait.goswami()
 #: Drake's passive fixed point on the 0.0525 rad slope (docs/theory.md §14).
-CYCLE = from_drake([-0.21877462, 0.32377462, 1.09286681, 0.37613459])
+CYCLE = from_drake(PASSIVE_FIXED_POINT)
 
 
 @pytest.mark.parametrize("model", [CompassGait.goswami(), CompassGait.seed()])

@@ -27,6 +27,7 @@ from gaitcore import (
     simulate,
     walker_preset,
 )
+from tests.reference import PASSIVE_FIXED_POINT
 
 #: Starts just after a foot strike (RABBIT's: on its 0.75 m/s gait's zero-dynamics
 #: manifold at the fixed point; the torso walker's: on its 0.5 m/s gait's).
@@ -45,7 +46,7 @@ LAWS = {
 }
 TERRAINS = {"flat": Flat(), "slope": Slope(0.03),
             "blocks": Blocks([-5.0, 0.2, 0.5, 0.9, 10.0], [0.0, -0.01, 0.005, -0.02])}
-CYCLE = from_drake([-0.21877462, 0.32377462, 1.09286681, 0.37613459])
+CYCLE = from_drake(PASSIVE_FIXED_POINT)
 
 
 def assert_engines_agree(a, b, weight: float) -> None:
