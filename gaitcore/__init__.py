@@ -16,6 +16,7 @@ from gaitcore.analysis.bifurcation import (
 from gaitcore.analysis.shapes import shape_interval_widths
 from gaitcore.analysis.sweep import SweepResult, SweepStatus, expand_grid, sweep
 from gaitcore.hybrid.batch import BatchSimulation, simulate_batch
+from gaitcore.hybrid.contact import ResolvedReaction, resolved_ground_reaction
 from gaitcore.hybrid.controllers import JointPD
 from gaitcore.hybrid.impact import Impact, impact_map, impact_matrix, relabel
 from gaitcore.hybrid.limit_cycle import CycleStatus, LimitCycle, find_limit_cycle
@@ -152,6 +153,7 @@ __all__ = [
     "PlanStatus",
     "Polyline",
     "PrimitiveLibrary",
+    "ResolvedReaction",
     "RestrictedFixedPoint",
     "Simulation",
     "SingularConstraintError",
@@ -206,6 +208,7 @@ __all__ = [
     "random_blocks",
     "random_stones",
     "relabel",
+    "resolved_ground_reaction",
     "restricted_map",
     "seed_to_world",
     "sequence_interval",
