@@ -65,7 +65,8 @@ export class Simulate extends EventTarget {
     this.downloads = el("div", { class: "actions", id: "sim-downloads", hidden: true });
     this.plots = { energy: el("div", { class: "plot", id: "plot-energy" }), rates: el("div", { class: "plot", id: "plot-rates" }),
                    iterates: el("div", { class: "plot", id: "plot-iterates" }), torque: el("div", { class: "plot", id: "plot-torque" }),
-                   tracking: el("div", { class: "plot", id: "plot-tracking" }), reaction: el("div", { class: "plot", id: "plot-reaction" }) };
+                   tracking: el("div", { class: "plot", id: "plot-tracking" }), reaction: el("div", { class: "plot", id: "plot-reaction" }),
+                   friction: el("div", { class: "plot", id: "plot-friction" }) };
     this.table = el("table", { id: "step-table", class: "steps" });
     this.prevPage = el("button", { type: "button", class: "secondary", id: "step-prev", text: "← Previous steps",
                                    onclick: () => this._table(this.steps, this.stepPage - 1) });
@@ -88,7 +89,11 @@ export class Simulate extends EventTarget {
         this.trackingFigure = el("figure", { class: "card" },
           el("figcaption", { text: "Tracking error y = q2 − φ(q1) of the constraint controller" }), this.plots.tracking),
         el("figure", { class: "card" }, el("figcaption", { text: "Ground reaction on the stance foot (world frame: x forward, y up)" }),
-          this.plots.reaction)),
+          this.plots.reaction),
+        this.frictionFigure = el("figure", { class: "card" },
+          el("figcaption", { text: "Friction ratio |F_t| / F_n along the ground under the stance foot: the least "
+                                   + "friction coefficient μ that holds it (gap: the ground would have to pull)" }),
+          this.plots.friction)),
       el("div", { class: "card table-wrap" }, el("h3", { text: "Steps" }), this.table, this.pager));
     this.energyPlot = linePlot(this.plots.energy, { x: { label: "t", unit: "s" }, y: { label: "E", unit: "J" },
                                                     series: [{ label: "energy" }] });
@@ -102,6 +107,8 @@ export class Simulate extends EventTarget {
                                                         series: [{ label: "y = q2 − φ(q1)" }] });
     this.reactionPlot = linePlot(this.plots.reaction, { x: { label: "t", unit: "s" }, y: { label: "F", unit: "N" },
                                                         series: [{ label: "F_x (forward)" }, { label: "F_y (up)" }] });
+    this.frictionPlot = linePlot(this.plots.friction, { x: { label: "t", unit: "s" }, y: { label: "|F_t| / F_n", unit: "" },
+                                                        series: [{ label: "friction ratio |F_t| / F_n" }] });
     this._toggle();
     this.drawTerrain();
   }
@@ -235,6 +242,13 @@ export class Simulate extends EventTarget {
     this.reactionPlot.setData(reaction.length ? tr.t : [], [reaction.map((f) => f[0]), reaction.map((f) => f[1])]);
     this.plots.reaction.dataset.points = String(reaction.length);
     this.plots.tracking.dataset.points = String(tr.outputs ? tr.outputs.length : 0);
+    // The friction ratio as the server's core resolved it (null where F_n ≤ 0: a gap).
+    const ratio = tr.friction_ratio || [];
+    this.frictionFigure.hidden = !tr.friction_ratio;
+    this.frictionPlot.setData(ratio.length ? tr.t : [], [ratio]);
+    const held = ratio.filter((v) => v !== null);
+    this.plots.friction.dataset.points = String(held.length);
+    this.plots.friction.dataset.max = held.length ? String(Math.max(...held)) : "";
     this._table(result.steps);
     this.downloads.replaceChildren(
       el("a", { class: "button secondary", href: api.resultUrl(result.result_id, "csv"), download: "",

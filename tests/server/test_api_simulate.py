@@ -174,3 +174,20 @@ def test_ground_reaction_and_tracking_error_per_sample(client):
     passive = client.post("/api/simulate", json={"state": START, "steps": 2, "terrain": {
         "kind": "slope", "angle": 0.0525}}).json()["trajectory"]
     assert passive["outputs"] is None and len(passive["ground_reaction"]) == len(passive["t"])
+
+
+def test_normal_tangential_force_and_friction_ratio_per_sample(client):
+    # On a slope falling forward by a the ground's frame is the world's turned by a: the
+    # response's F_n, F_t are the world reaction rotated (to round-off of one rotation).
+    angle = 0.0525
+    r = client.post("/api/simulate", json={"state": START, "steps": 3, "terrain": {
+        "kind": "slope", "angle": angle}})
+    assert r.status_code == 200, r.text
+    tr = r.json()["trajectory"]
+    fx, fy = np.array(tr["ground_reaction"]).T
+    fn, ft = np.array(tr["normal_force"]), np.array(tr["tangential_force"])
+    np.testing.assert_allclose(fn, np.sin(angle) * fx + np.cos(angle) * fy, atol=1e-9)
+    np.testing.assert_allclose(ft, np.cos(angle) * fx - np.sin(angle) * fy, atol=1e-9)
+    assert np.all(fn > 0.0)
+    np.testing.assert_allclose(np.array(tr["friction_ratio"], dtype=float), np.abs(ft) / fn,
+                               rtol=1e-12)

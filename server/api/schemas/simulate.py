@@ -14,6 +14,7 @@ from gaitcore import (
     StepRecord,
     Terrain,
     WalkStatus,
+    resolved_ground_reaction,
     to_drake,
 )
 from gaitcore.hybrid.simulate import MAX_TIME
@@ -204,6 +205,14 @@ class Trajectory(BaseModel):
     ground_reaction: list[Pair] | None = Field(
         None, description="force of the ground on the stance foot (F_x, F_y) [N], world frame "
                           "(x forward, y up)")
+    normal_force: list[float] | None = Field(
+        None, description="the ground reaction along the terrain's upward normal under the "
+                          "stance foot, F_n [N]")
+    tangential_force: list[float] | None = Field(
+        None, description="the ground reaction along the terrain, forward, F_t [N]")
+    friction_ratio: list[float | None] | None = Field(
+        None, description="|F_t| / F_n, the least friction coefficient that holds the stance "
+                          "foot [-]; null where F_n ≤ 0")
     outputs: list[list[float]] | None = Field(
         None, description="tracking error y = q2 − φ(q1) [rad] of the constraint controller, "
                           "one row per sample; null for the passive walker")
@@ -230,6 +239,13 @@ class SimulateResult(BaseModel):
                   request: dict[str, Any] | None = None) -> SimulateResult:
         """A simulation's response, built without validating it again (gaitcore made it;
         the request was validated at the boundary)."""
+        contact: dict[str, Any] = {}
+        if sim.ground_reaction is not None:
+            r = resolved_ground_reaction(sim, terrain)
+            contact = dict(normal_force=r.normal.tolist(),
+                           tangential_force=r.tangential.tolist(),
+                           friction_ratio=[v if math.isfinite(v) else None
+                                           for v in r.ratio.tolist()])
         return cls.model_construct(
             request=request, result_id=result_id, status=sim.status.value,
             message=sim.message, ok=bool(sim.ok), model=model_out(model),
@@ -244,4 +260,4 @@ class SimulateResult(BaseModel):
                 stance_foot=pairs(sim.stance_foot),
                 ground_reaction=(None if sim.ground_reaction is None
                                  else pairs(sim.ground_reaction)),
-                outputs=None if sim.outputs is None else sim.outputs.tolist()))
+                outputs=None if sim.outputs is None else sim.outputs.tolist(), **contact))
