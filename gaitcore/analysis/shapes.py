@@ -16,14 +16,16 @@ from gaitcore.planning.library import LibrarySpec, build_library
 
 # -- (d) interval widths over Bézier shapes ----------------------------------------------
 def _shape_interval(offset1: float, offset2: float, *, model: CompassGait,
-                    spec: LibrarySpec) -> dict[str, float]:
+                    spec: LibrarySpec) -> dict[str, float | np.ndarray]:
     spec = LibrarySpec(**{**spec.__dict__, "shapes": ((offset1, offset2),)})
     lib = build_library(model, spec, workers=1)
     k = 0  # one configuration, one shape: the single primitive (a → a)
     feasible = bool(lib.feasible[k])
     lo, hi = (float(lib.z_lo[k]), float(lib.z_hi[k])) if feasible else (math.nan, math.nan)
+    # The primitive's curve (NaN where it could not be designed): what the cell analysed.
     return {"feasible": feasible, "z_lo": lo, "z_hi": hi,
-            "width": hi - lo if feasible else 0.0}
+            "width": hi - lo if feasible else 0.0, "theta0": float(lib.theta0[k]),
+            "thetaf": float(lib.thetaf[k]), "coefficients": np.array(lib.coefficients[k])}
 
 
 def shape_interval_widths(model: CompassGait, offsets1: np.ndarray, offsets2: np.ndarray, *,
@@ -33,7 +35,9 @@ def shape_interval_widths(model: CompassGait, offsets1: np.ndarray, offsets2: np
                           workers: int | None = None) -> SweepResult:
     """Admissible entry-speed interval ``[Z_lo, Z_hi]`` and its width [rad²/s²] of the
     periodic primitive ``(c → c)``, ``c = (step_length, height_change)``, for every pair
-    of offsets of the two inner Bézier coefficients [rad] (:class:`LibrarySpec`)."""
+    of offsets of the two inner Bézier coefficients [rad] (:class:`LibrarySpec`), and
+    the primitive's Bézier curve: ``theta0``, ``thetaf`` [rad] and ``coefficients``
+    ``(..., n+1)`` [rad] (NaN where the shape could not be designed)."""
     spec = LibrarySpec(step_lengths=(step_length,), height_changes=(height_change,),
                        slope_end=slope_end, u_max=u_max, mu=mu)
     fn = functools.partial(_shape_interval, model=model, spec=spec)

@@ -22,6 +22,7 @@ from gaitcore import (
     Slope,
     basin_of_attraction,
     bifurcation_diagram,
+    build_library,
     find_limit_cycle,
     from_drake,
     shape_interval_widths,
@@ -186,6 +187,9 @@ def test_the_shape_sweep_task_stops_between_rows_with_what_it_analysed():
     first = shape_interval_widths(MODEL, o1[:1], o2, workers=1, **options)
     assert body["ok"][0] == first.ok[0].tolist()
     assert body["width"][0] == nan_to_none(first.values["width"])[0]
+    # The analysed row names its curves; the rows a cancel left have none.
+    assert all(c is not None for c in body["constraints"][0])
+    assert body["constraints"][1:] == [[None, None]] * 2
 
 
 def test_basin_job_is_gaitcores_basin(client):
@@ -239,6 +243,31 @@ def test_shape_sweep_job_is_gaitcores_sweep(client):
     rows = csv_rows(client, job["result_id"], "shape_sweep")
     assert [r["width"] for r in rows] == res.values["width"].ravel().tolist()
     assert [(r["offset1"], r["offset2"]) for r in rows] == [(x, y) for x in o1 for y in o2]
+
+
+def test_each_shape_cell_names_the_constraint_it_analysed(client):
+    o1, o2 = np.array([-0.6, 0.0]), np.array([-0.45, 0.0])
+    _, job, body = run_job(client, "/api/analysis/shape-sweep", {
+        "model": "goswami", "offset1": {"start": -0.6, "stop": 0.0, "num": 2},
+        "offset2": {"start": -0.45, "stop": 0.0, "num": 2}, "step_length": 0.3})
+    assert job["status"] == "succeeded", job["message"]
+    cells = body["constraints"]
+    for i, a in enumerate(o1):
+        for j, b in enumerate(o2):
+            # The library's own primitive of that one shape: the same curve, to the bit.
+            lib = build_library(MODEL, LibrarySpec(step_lengths=(0.3,), height_changes=(0.0,),
+                                                   shapes=((a, b),)), workers=1)
+            assert cells[i][j] == {"kind": "bezier", "coefficients": lib.coefficients[0].tolist(),
+                                   "theta0": float(lib.theta0[0]), "thetaf": float(lib.thetaf[0])}
+    # The shapes share one straight-line draft: cells differ by their offsets in ϑ_2, ϑ_3
+    # only (1e-12 rad: one addition each), and every curve starts and ends alike.
+    c = {(i, j): np.array(cells[i][j]["coefficients"]) for i in range(2) for j in range(2)}
+    d = c[1, 1] - c[0, 0]
+    np.testing.assert_allclose(d[2:4], [o1[1] - o1[0], o2[1] - o2[0]], atol=1e-12)
+    np.testing.assert_allclose(np.delete(d, [2, 3]), 0.0, atol=1e-12)
+    # A cell's spec is accepted as a constraint as it is.
+    r = client.post("/api/constraints/evaluate", json={"constraint": cells[0][1], "num": 3})
+    assert r.status_code == 200, r.text
 
 
 # -- failures -----------------------------------------------------------------------------

@@ -339,6 +339,11 @@ class ShapeSweepResult(BaseModel):
     errors: list[list[str]] = Field(description="why a case failed ('' when ok)")
     widest: Pair | None = Field(description="(offset1, offset2) of the widest finite "
                                             "interval [rad]")
+    constraints: list[list[dict[str, Any] | None]] = Field(
+        default_factory=list,
+        description="each cell's primitive as a 'bezier' constraint spec {kind, coefficients, "
+                    "theta0, thetaf} (send it as a constraint; the Design tab loads it); null "
+                    "where the shape could not be designed or was not analysed")
 
     @classmethod
     def from_core(cls, res: SweepResult, model: CompassGait, options: dict[str, Any],
@@ -354,7 +359,22 @@ class ShapeSweepResult(BaseModel):
             "z_lo": finite_grid(res.values["z_lo"]), "z_hi": finite_grid(res.values["z_hi"]),
             "width": finite_grid(width), "ok": res.ok.tolist(),
             "errors": res.errors.astype(str).tolist(), "widest": widest,
+            "constraints": cell_constraints(res),
         })
+
+
+def cell_constraints(res: SweepResult) -> list[list[dict[str, Any] | None]]:
+    """The Bézier curve each cell of a shape sweep analysed, as a constraint spec."""
+    if "coefficients" not in res.values:
+        return [[None] * res.ok.shape[1] for _ in range(res.ok.shape[0])]
+    coeffs = np.asarray(res.values["coefficients"], dtype=float)
+    theta0 = np.asarray(res.values["theta0"], dtype=float)
+    thetaf = np.asarray(res.values["thetaf"], dtype=float)
+    return [[{"kind": "bezier", "coefficients": coeffs[i, j].tolist(),
+              "theta0": float(theta0[i, j]), "thetaf": float(thetaf[i, j])}
+             if res.ok[i, j] and np.all(np.isfinite(coeffs[i, j]))
+             and math.isfinite(theta0[i, j]) and math.isfinite(thetaf[i, j]) else None
+             for j in range(res.ok.shape[1])] for i in range(res.ok.shape[0])]
 
 
 def finite_grid(a: np.ndarray) -> list[list[float | None]]:

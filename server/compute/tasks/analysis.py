@@ -124,8 +124,9 @@ def _stack_rows(rows: list[SweepResult], offsets1: np.ndarray, offsets2: np.ndar
                 ) -> SweepResult:
     """One-row sweeps (over offset1 = a single value) → the grid's sweep."""
     shape = (offsets1.size, offsets2.size)
-    keys = ("feasible", "z_lo", "z_hi", "width")
-    values = {k: np.concatenate([r.values.get(k, np.full((1, offsets2.size), np.nan))
+    keys = ("feasible", "z_lo", "z_hi", "width", "theta0", "thetaf", "coefficients")
+    tails = {k: next((r.values[k].shape[2:] for r in rows if k in r.values), ()) for k in keys}
+    values = {k: np.concatenate([r.values.get(k, np.full((1, offsets2.size, *tails[k]), np.nan))
                                  for r in rows]).astype(float) for k in keys}
     ok = np.concatenate([r.ok for r in rows])
     errors = np.concatenate([r.errors for r in rows])
