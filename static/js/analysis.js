@@ -374,15 +374,20 @@ export class Analysis {
                   ...(d.widest ? [["#d9480f", "the widest interval", "cross"]] : [])]);
   }
 
-  /** A basin cell walks in Simulate: its post-impact state, put in Drake's convention by
-   * the server (POST /api/dynamics reports a state's drake_state), on the basin's slope. */
-  async _open(e) {
+  /** A clicked cell: a basin's walks in Simulate, a shape sweep's loads into Design. */
+  _open(e) {
     const r = this.result;
-    if (!r || r.kind !== "basin" || r.kind !== this.kind() || !this.simulate) return;
+    if (!r || r.kind !== this.kind()) return;
     const rect = this.plot.canvas.getBoundingClientRect();
     const hit = this.plot.pick(e.clientX - rect.left, e.clientY - rect.top);
     if (!hit) return;
-    const d = r.data, { i, j } = hit;
+    if (r.kind === "basin" && this.simulate) this._walkBasinCell(r.data, hit);
+    else if (r.kind === "shape") this._designShapeCell(r.data, hit);
+  }
+
+  /** A basin cell walks in Simulate: its post-impact state, put in Drake's convention by
+   * the server (POST /api/dynamics reports a state's drake_state), on the basin's slope. */
+  async _walkBasinCell(d, { i, j }) {
     try {
       const state = { convention: "seed", q: d.cycle.q, dq: [d.dq1[i], d.dq2[j]] };
       const dyn = await api.post("/api/dynamics", { model: this.model.spec(), state });
@@ -398,6 +403,21 @@ export class Analysis {
     } catch (err) {
       setStatus(this.status, err.message, "error");
     }
+  }
+
+  /** A shape-sweep cell in Design: the Bézier curve the server says that cell analysed,
+   * on level ground and under the sweep's limits (so Design shows the cell's interval). */
+  _designShapeCell(d, { i, j }) {
+    const designer = this.designer ?? this.simulate?.designer;
+    const constraint = d.constraints?.[i]?.[j];
+    if (!designer) return;
+    if (!constraint) {
+      setStatus(this.status, `offsets (${fmt(d.offset1[i], 4)}, ${fmt(d.offset2[j], 4)}) rad: no curve to load `
+        + "(the shape could not be designed, or was not analysed)", "warn");
+      return;
+    }
+    designer.loadConstraint(constraint, { slope: 0, u_max: d.u_max, mu: d.mu });
+    document.querySelector("#tab-design").click();
   }
 
   _hover(e) {
@@ -423,7 +443,8 @@ export class Analysis {
       const { i, j } = hit;
       this.readout.textContent = `offsets (${fmt(d.offset1[i], 4)}, ${fmt(d.offset2[j], 4)}) rad: `
         + (d.feasible[i][j] ? `Z in [${fmt(d.z_lo[i][j], 5)}, ${fmt(d.z_hi[i][j], 5)}], width ${fmt(d.width[i][j], 5)} rad²/s²`
-          : d.ok[i][j] ? "infeasible" : `failed: ${d.errors[i][j]}`);
+          : d.ok[i][j] ? "infeasible" : `failed: ${d.errors[i][j]}`)
+        + (d.constraints?.[i]?.[j] ? " (click to load it into Design)" : "");
     }
   }
 }

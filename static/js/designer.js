@@ -289,6 +289,19 @@ export class Designer extends EventTarget {
     this.dispatchEvent(new CustomEvent("gait"));
   }
 
+  /** Load a constraint spec from elsewhere (a shape-sweep cell), with the design limits
+   * it was analysed under; one step to undo. */
+  loadConstraint(constraint, design = {}) {
+    this.history.at = 0;
+    this._remember();
+    this.store.update((s) => {
+      s.gait = { source: "custom", constraint: structuredClone(constraint) };
+      Object.assign(s.design, design);
+    });
+    this.load();
+    this.dispatchEvent(new CustomEvent("gait"));
+  }
+
   _set(constraint, source = "custom") {
     this._remember();
     this.store.update((s) => { s.gait = { source, constraint }; }, { source: "designer" });

@@ -6,7 +6,7 @@ import math
 
 import pytest
 
-from tests.ui_helpers import chromium, open_page, shot
+from tests.ui_helpers import chromium, open_page, settled, shot, wait_for
 
 if chromium() is None:
     pytest.skip("Debian chromium is not installed (apt-get install chromium)",
@@ -39,3 +39,49 @@ def test_the_friction_ratio_is_plotted_beside_the_ground_reaction(browser, serve
     finally:
         page.close()
     assert rec.errors == []
+
+
+def test_a_shape_sweep_cell_loads_its_constraint_into_design(browser, server):
+    page, _ = open_page(browser, server)
+    try:
+        page.click("#tab-analysis")
+        page.select_option("#analysis-kind", "shape")
+        for axis in ("offset1", "offset2"):
+            page.fill(f"#analysis-shape-{axis}-start", "-0.6")
+            page.fill(f"#analysis-shape-{axis}-stop", "0")
+            page.fill(f"#analysis-shape-{axis}-num", "3")
+        page.click("#analysis-run")
+        page.wait_for_selector("#view-analysis[data-state=succeeded]", timeout=120_000)
+        sweep = server.get("/api/results/" + page.get_attribute(
+            "#analysis-json", "href").rsplit("/", 1)[1])
+        assert sweep["offset1"] == sweep["offset2"] == [-0.6, -0.3, 0.0]
+        canvas = page.locator("#analysis-canvas")
+        canvas.scroll_into_view_if_needed()
+        box = canvas.bounding_box()
+        # The middle of the heat map: the middle cell, offsets (−0.3, −0.3).
+        x, y = box["x"] + box["width"] / 2, box["y"] + box["height"] / 2
+        page.mouse.move(x - 3, y)
+        page.mouse.move(x, y)
+        readout = page.text_content("#analysis-readout")
+        assert "offsets (-0.3000, -0.3000)" in readout.replace("−", "-"), readout
+        assert "click to load it into Design" in readout
+        cell = sweep["constraints"][1][1]
+        assert cell["kind"] == "bezier" and len(cell["coefficients"]) == 6
+        page.mouse.click(x, y)
+        page.wait_for_selector("#tab-design[aria-selected=true]")
+        # The designer holds the cell's curve, its numbers as the sweep gave them, and
+        # shows them; its analysis runs on them under the sweep's limits.
+        gait = page.evaluate("window.gaitExplorer.store.s.gait")
+        assert gait == {"source": "custom", "constraint": cell}
+        assert page.input_value("#gait-theta0") == str(round(cell["theta0"], 6))
+        assert page.input_value("#gait-thetaf") == str(round(cell["thetaf"], 6))
+        shown = page.text_content("#gait-coefficients")
+        assert shown.startswith("ϑ = [" + ", ".join(f"{v:.4f}" for v in cell["coefficients"])), (
+            shown)
+        wait_for(lambda: settled(page), what="the analysis of the loaded curve")
+        # One undo returns to the curve Design had before.
+        page.click("#gait-undo")
+        assert page.evaluate("window.gaitExplorer.store.s.gait.constraint") != cell
+        shot(page, "fix17_shape_cell_in_design_1280.png")
+    finally:
+        page.close()
