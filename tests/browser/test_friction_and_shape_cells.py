@@ -79,6 +79,12 @@ def test_a_shape_sweep_cell_loads_its_constraint_into_design(browser, server):
         assert shown.startswith("ϑ = [" + ", ".join(f"{v:.4f}" for v in cell["coefficients"])), (
             shown)
         wait_for(lambda: settled(page), what="the analysis of the loaded curve")
+        # Design's admissible interval is the cell's (the library samples the step on its
+        # own θ grid, Design on the zero-dynamics endpoint's: 1e-3 relative covers that).
+        for bound in ("lo", "hi"):
+            value = float(page.get_attribute(f"#interval-{bound}", "data-value"))
+            want = sweep[f"z_{bound}"][1][1]
+            assert math.isclose(value, want, rel_tol=1e-3), (bound, value, want)
         # One undo returns to the curve Design had before.
         page.click("#gait-undo")
         assert page.evaluate("window.gaitExplorer.store.s.gait.constraint") != cell
