@@ -160,7 +160,7 @@ def mass_name(j: int) -> str:
 
 def segment_lengths(layout: DrawingLayout) -> np.ndarray:
     """Length of each drawn segment [m] (rigid: the same at every configuration)."""
-    return np.linalg.norm(layout.segment_end, axis=-1)
+    return np.hypot(layout.segment_end[..., 0], layout.segment_end[..., 1])
 
 
 def walker_poses(walker: Walker, layout: DrawingLayout, q: np.ndarray,

@@ -138,7 +138,7 @@ class Track:
         else:
             self.layout = drawing_layout(w.model)
             self.hip = w.model.points_world(w.q, ("hip",), w.stance_foot)[:, 0, :]
-            reach = float(np.linalg.norm(self.hip[0] - w.stance_foot[0]))
+            reach = float(np.hypot(*(self.hip[0] - w.stance_foot[0])))
             self.leg_length = reach if reach > 1e-6 else 1.0
         jumps = np.flatnonzero(np.diff(w.step) > 0) + 1
         #: Post-impact sample indices; the impact time and the new stance foot.
