@@ -22,9 +22,10 @@ from dataclasses import dataclass
 
 import numpy as np
 from numba import njit
+from numba.extending import overload
 
 from gaitcore.hybrid import walker_kernel as wk
-from gaitcore.hybrid.compass_kernel import KIND, accelerations
+from gaitcore.hybrid.compass_kernel import accelerations
 from gaitcore.model.walker import Walker
 from gaitcore.vhc.constraints import BezierConstraint, LinearConstraint
 from gaitcore.vhc.controller import ConstraintController
@@ -324,11 +325,27 @@ def general_torques(mp, cf, row: int, x, parent, geom, act, out) -> None:
 
 
 @njit(cache=True, error_model="numpy")
+def _compass_torques(mp, cf, row: int, x, out) -> None:
+    out[0] = torque(mp, cf, row, x)
+
+
+@njit(cache=True, error_model="numpy")
+def _general_torques(mp, cf, row: int, x, out) -> None:
+    parent, geom, act, _b = wk.links(mp)
+    general_torques(mp, cf, row, x, parent, geom, act, out)
+
+
 def torques(mp, cf, row: int, x, out) -> None:
     """Every motor's torque [N·m] at state ``x`` into ``out`` (the compass's one hip
     torque by :func:`torque`)."""
-    if mp[KIND] == wk.COMPASS:
-        out[0] = torque(mp, cf, row, x)
-        return
-    parent, geom, act, _b = wk.links(mp)
-    general_torques(mp, cf, row, x, parent, geom, act, out)
+    if isinstance(mp, tuple):
+        _compass_torques(mp, cf, row, x, out)
+    else:
+        _general_torques(mp, cf, row, x, out)
+
+
+@overload(torques)
+def _torques(mp, cf, row, x, out):
+    if wk.is_compass(mp):
+        return lambda mp, cf, row, x, out: _compass_torques(mp, cf, row, x, out)
+    return lambda mp, cf, row, x, out: _general_torques(mp, cf, row, x, out)

@@ -15,9 +15,10 @@ import math
 
 import numpy as np
 from numba import njit
+from numba.extending import overload
 
 from gaitcore.hybrid import walker_kernel as wk
-from gaitcore.hybrid.compass_kernel import KIND, LEG
+from gaitcore.hybrid.compass_kernel import LEG
 from gaitcore.hybrid.controllers import general_torques
 from gaitcore.hybrid.integrator import EPS, evaluate
 from gaitcore.hybrid.terrain_kernel import contact_height, height, normal, slope
@@ -63,13 +64,8 @@ def scuff(mp, tr, rule, fx0: float, fy0: float, x) -> float:
 
 
 @njit(cache=True, error_model="numpy")
-def lift(mp, cf, row: int, tr, rule, fx0: float, x) -> float:
-    """The ground's normal force on the stance foot over the walker's weight,
-    ``F · n / (m g)``, ``n`` the terrain's normal under the foot: negative once the
-    stance foot would have to be pulled down, i.e. it lifts off (a fall). ``F`` is the
-    model kernel's ``stance_force`` under the law's torques (docs/theory.md §16).
-    A compass gait is simulated as a general walker when this check is on."""
-    if rule[3] == 0.0 or mp[KIND] == wk.COMPASS:
+def _general_lift(mp, cf, row: int, tr, rule, fx0: float, x) -> float:
+    if rule[3] == 0.0:
         return 1.0
     n = int(mp[wk.N])
     parent, geom, act, bmat = wk.links(mp)
@@ -79,6 +75,25 @@ def lift(mp, cf, row: int, tr, rule, fx0: float, x) -> float:
     weight = mp[wk.GRAVITY] * geom[:, MASS].sum()
     nx, ny = normal(tr, fx0)
     return (-fx * nx + fy * ny) / weight  # the model frame's x mirrored (world)
+
+
+def lift(mp, cf, row: int, tr, rule, fx0: float, x) -> float:
+    """The ground's normal force on the stance foot over the walker's weight,
+    ``F · n / (m g)``, ``n`` the terrain's normal under the foot: negative once the
+    stance foot would have to be pulled down, i.e. it lifts off (a fall). ``F`` is the
+    model kernel's ``stance_force`` under the law's torques (docs/theory.md §16).
+    A compass gait is simulated as a general walker when this check is on; for the
+    compass gait's own walker this is the constant 1 (never evaluated)."""
+    if isinstance(mp, tuple):
+        return 1.0
+    return _general_lift(mp, cf, row, tr, rule, fx0, x)
+
+
+@overload(lift, inline="always")
+def _lift(mp, cf, row, tr, rule, fx0, x):
+    if wk.is_compass(mp):
+        return lambda mp, cf, row, tr, rule, fx0, x: 1.0
+    return lambda mp, cf, row, tr, rule, fx0, x: _general_lift(mp, cf, row, tr, rule, fx0, x)
 
 
 @njit(cache=True, error_model="numpy")

@@ -20,10 +20,11 @@ import math
 
 import numpy as np
 from numba import njit
+from numba.extending import overload
 from scipy.integrate._ivp import dop853_coefficients as _dop
 
 from gaitcore.hybrid import walker_kernel as wk
-from gaitcore.hybrid.compass_kernel import KIND, accelerations
+from gaitcore.hybrid.compass_kernel import accelerations
 from gaitcore.hybrid.controllers import _HEAD as _CF_HEAD
 from gaitcore.hybrid.controllers import HZD, general_torques, hzd_row, torque
 from gaitcore.vhc.hzd_kernel import decoupled
@@ -78,15 +79,27 @@ def _general_field(mp, cf, row: int, x, out) -> None:
 
 
 @njit(cache=True, inline="always", error_model="numpy")
-def field(mp, cf, row: int, t: float, x, out) -> None:
-    """``ẋ`` of the swing phase into ``out``; ``row`` selects the constraint. The compass
-    gait by its closed form, any other walker by the model kernels."""
-    if mp[KIND] != wk.COMPASS:
-        _general_field(mp, cf, row, x, out)
-        return
+def _compass_field(mp, cf, row: int, t: float, x, out) -> None:
     u = torque(mp, cf, row, x)
     a1, a2 = accelerations(mp, x[0], x[1], x[2], x[3], u)
     out[0], out[1], out[2], out[3] = x[2], x[3], a1, a2
+
+
+def field(mp, cf, row: int, t: float, x, out) -> None:
+    """``ẋ`` of the swing phase into ``out``; ``row`` selects the constraint. The compass
+    gait by its closed form, any other walker by the model kernels (chosen by the
+    walker's kind when numba compiles the caller, :mod:`gaitcore.hybrid.walker_kernel`)."""
+    if isinstance(mp, tuple):
+        _compass_field(mp, cf, row, t, x, out)
+    else:
+        _general_field(mp, cf, row, x, out)
+
+
+@overload(field, inline="always")
+def _field(mp, cf, row, t, x, out):
+    if wk.is_compass(mp):
+        return lambda mp, cf, row, t, x, out: _compass_field(mp, cf, row, t, x, out)
+    return lambda mp, cf, row, t, x, out: _general_field(mp, cf, row, x, out)
 
 
 @njit(cache=True, error_model="numpy")

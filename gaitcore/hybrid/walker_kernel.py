@@ -1,13 +1,18 @@
 """The simulator's walker, compiled: one flat array for the compass gait or any walker.
 
-The compiled simulator reads its walker from one float array ``mp``. Slot :data:`KIND`
-says which: :data:`COMPASS` (the constants of
-:func:`~gaitcore.hybrid.compass_kernel.compass_params` and its closed forms, unchanged)
-or :data:`GENERAL`, a :class:`~gaitcore.model.walker.Walker` written out by
-:func:`walker_params`: its link tree, the actuated joints, the swing-foot and hip points
-and the mirror relabelling, read by the model kernels of :mod:`gaitcore.model.kernels`
-(``accelerations``, ``point_state``, ``impact``). The functions here dispatch on the
-kind; the compass branch is the closed form, so a compass walk runs exactly as before.
+The compiled simulator reads its walker ``mp`` as one of two kinds: the compass gait's
+tuple of constants (:func:`~gaitcore.hybrid.compass_kernel.compass_params`, slot
+:data:`KIND` = :data:`COMPASS`), read by its closed forms, or a general
+:class:`~gaitcore.model.walker.Walker` as one flat float array (:func:`walker_params`,
+slot :data:`KIND` = :data:`GENERAL`): its link tree, the actuated joints, the swing-foot
+and hip points and the mirror relabelling, read by the model kernels of
+:mod:`gaitcore.model.kernels` (``accelerations``, ``point_state``, ``impact``).
+
+The two kinds have distinct numba types (a tuple, an array), so every kernel taking a
+walker is compiled once per kind, and the functions here choose their kind's code when
+numba compiles the caller (:func:`is_compass`, with ``numba.extending.overload``): a
+compass walk's compiled code holds no general walker's branch or call, and runs the
+closed forms exactly as before. Called from Python they dispatch at run time.
 
 Slot ``LEG`` holds the walker's stretched leg (:func:`~gaitcore.hybrid.swing.leg_length`),
 the length the guard's tolerances scale with.
@@ -18,7 +23,8 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit
+from numba import njit, types
+from numba.extending import overload
 
 from gaitcore.hybrid import compass_kernel as ck
 from gaitcore.hybrid.compass_kernel import KIND, LEG
@@ -49,10 +55,21 @@ def walker_params(walker: Walker) -> np.ndarray:
                            d.mirror_offset])
 
 
-@njit(cache=True, inline="always", error_model="numpy")
+def is_compass(mp_type: object) -> bool:
+    """Whether a walker argument's numba type is the compass gait's (a tuple)."""
+    return isinstance(mp_type, types.BaseTuple)
+
+
 def motors(mp) -> int:
     """Number of motors."""
-    return 1 if mp[KIND] == COMPASS else int(mp[M])
+    return 1 if isinstance(mp, tuple) else int(mp[M])
+
+
+@overload(motors, inline="always")
+def _motors(mp):
+    if is_compass(mp):
+        return lambda mp: 1
+    return lambda mp: int(mp[M])
 
 
 @njit(cache=True, error_model="numpy")
@@ -87,20 +104,42 @@ def _point(mp, fx0: float, fy0: float, x, link: int, px: float, py: float):
 
 
 @njit(cache=True, inline="always", error_model="numpy")
-def swing_foot(mp, fx0: float, fy0: float, x) -> tuple[float, float, float, float]:
-    """World position and velocity ``(x, y, vx, vy)`` of the swing foot."""
-    if mp[KIND] == COMPASS:
-        return ck.swing_foot(mp, fx0, fy0, x)
+def _general_swing_foot(mp, fx0: float, fy0: float, x) -> tuple[float, float, float, float]:
     return _point(mp, fx0, fy0, x, int(mp[SW_LINK]), mp[SW_X], mp[SW_Y])
 
 
+def swing_foot(mp, fx0: float, fy0: float, x) -> tuple[float, float, float, float]:
+    """World position and velocity ``(x, y, vx, vy)`` of the swing foot."""
+    if isinstance(mp, tuple):
+        return ck.swing_foot(mp, fx0, fy0, x)
+    return _general_swing_foot(mp, fx0, fy0, x)
+
+
+@overload(swing_foot, inline="always")
+def _swing_foot(mp, fx0, fy0, x):
+    if is_compass(mp):
+        return lambda mp, fx0, fy0, x: ck.swing_foot(mp, fx0, fy0, x)
+    return lambda mp, fx0, fy0, x: _general_swing_foot(mp, fx0, fy0, x)
+
+
 @njit(cache=True, inline="always", error_model="numpy")
-def hip(mp, fx0: float, fy0: float, x) -> tuple[float, float]:
-    """World position of the hip."""
-    if mp[KIND] == COMPASS:
-        return ck.hip(mp, fx0, fy0, x)
+def _general_hip(mp, fx0: float, fy0: float, x) -> tuple[float, float]:
     hx, hy, _vx, _vy = _point(mp, fx0, fy0, x, int(mp[HIP_LINK]), mp[HIP_X], mp[HIP_Y])
     return hx, hy
+
+
+def hip(mp, fx0: float, fy0: float, x) -> tuple[float, float]:
+    """World position of the hip."""
+    if isinstance(mp, tuple):
+        return ck.hip(mp, fx0, fy0, x)
+    return _general_hip(mp, fx0, fy0, x)
+
+
+@overload(hip, inline="always")
+def _hip(mp, fx0, fy0, x):
+    if is_compass(mp):
+        return lambda mp, fx0, fy0, x: ck.hip(mp, fx0, fy0, x)
+    return lambda mp, fx0, fy0, x: _general_hip(mp, fx0, fy0, x)
 
 
 @njit(cache=True, error_model="numpy")
@@ -131,11 +170,22 @@ def _general_impact(mp, x, nx: float, ny: float, tx: float, ty: float, out) -> b
 
 
 @njit(cache=True, error_model="numpy")
+def _compass_impact(mp, x, nx: float, ny: float, tx: float, ty: float, out) -> bool:
+    return ck.impact(mp, x[:2], x[2:], nx, ny, tx, ty, out)
+
+
 def impact(mp, x, nx: float, ny: float, tx: float, ty: float, out) -> bool:
     """The foot strike at pre-impact state ``x``: ``out = [q⁺ (n), q̇⁺ (n), impulse (2),
     trailing-foot velocity (2)]`` (world frame), and whether it is valid (the ground
     pushes the landing foot along ``(nx, ny)``, the trailing foot leaves the ground of
     normal ``(tx, ty)``), as :func:`gaitcore.hybrid.impact.impact_map` decides."""
-    if mp[KIND] == COMPASS:
-        return ck.impact(mp, x[:2], x[2:], nx, ny, tx, ty, out)
+    if isinstance(mp, tuple):
+        return _compass_impact(mp, x, nx, ny, tx, ty, out)
     return _general_impact(mp, x, nx, ny, tx, ty, out)
+
+
+@overload(impact)
+def _impact(mp, x, nx, ny, tx, ty, out):
+    if is_compass(mp):
+        return lambda mp, x, nx, ny, tx, ty, out: _compass_impact(mp, x, nx, ny, tx, ty, out)
+    return lambda mp, x, nx, ny, tx, ty, out: _general_impact(mp, x, nx, ny, tx, ty, out)
