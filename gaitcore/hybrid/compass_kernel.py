@@ -4,7 +4,7 @@ The same closed forms as :class:`~gaitcore.model.compass.CompassGait` (the equat
 motion (1.9) of ``docs/theory.md``, in the operation order of its ``vector_field`` so
 the compiled and the interpreted simulator integrate the same numbers) and as
 :mod:`gaitcore.hybrid.impact` (the extended-coordinate impact of [WGC07 §3.4.2]). The
-walker is a tuple of constants (:func:`compass_params`).
+walker is a flat array of constants (:func:`compass_params`).
 """
 
 from __future__ import annotations
@@ -21,9 +21,8 @@ from gaitcore.model.compass import CompassGait
 K11, K12, MLB, G1, G2, LEG, MASS, COM_A, COM_B, HIP_MASS, TOTAL, KIND = range(12)
 
 
-def compass_params(model: CompassGait) -> tuple[float, ...]:
-    """The constants the compiled kernels read, computed as ``vector_field`` does: a
-    tuple, the compass gait's walker kind (:mod:`gaitcore.hybrid.walker_kernel`)."""
+def compass_params(model: CompassGait) -> np.ndarray:
+    """The constants the compiled kernels read, computed as ``vector_field`` does."""
     m, l, b = model.leg_mass, model.leg_length, model.leg_com_from_hip
     a, g, mh = model.leg_com_from_foot, model.gravity, model.hip_mass
     i1, i2 = model.leg_inertia + m * a * a, model.leg_inertia
@@ -35,7 +34,7 @@ def compass_params(model: CompassGait) -> tuple[float, ...]:
     out[G2] = m * g * b
     out[LEG], out[MASS], out[COM_A], out[COM_B] = l, m, a, b
     out[HIP_MASS], out[TOTAL] = mh, model.total_mass
-    return tuple(float(v) for v in out)
+    return out
 
 
 @njit(cache=True, inline="always", error_model="numpy")

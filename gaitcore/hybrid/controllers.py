@@ -338,7 +338,7 @@ def _general_torques(mp, cf, row: int, x, out) -> None:
 def torques(mp, cf, row: int, x, out) -> None:
     """Every motor's torque [N·m] at state ``x`` into ``out`` (the compass's one hip
     torque by :func:`torque`)."""
-    if isinstance(mp, tuple):
+    if mp[wk.KIND] == wk.COMPASS:
         _compass_torques(mp, cf, row, x, out)
     else:
         _general_torques(mp, cf, row, x, out)

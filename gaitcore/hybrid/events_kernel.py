@@ -84,7 +84,7 @@ def lift(mp, cf, row: int, tr, rule, fx0: float, x) -> float:
     model kernel's ``stance_force`` under the law's torques (docs/theory.md §16).
     A compass gait is simulated as a general walker when this check is on; for the
     compass gait's own walker this is the constant 1 (never evaluated)."""
-    if isinstance(mp, tuple):
+    if mp[wk.KIND] == wk.COMPASS:
         return 1.0
     return _general_lift(mp, cf, row, tr, rule, fx0, x)
 

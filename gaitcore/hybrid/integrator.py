@@ -89,7 +89,7 @@ def field(mp, cf, row: int, t: float, x, out) -> None:
     """``ẋ`` of the swing phase into ``out``; ``row`` selects the constraint. The compass
     gait by its closed form, any other walker by the model kernels (chosen by the
     walker's kind when numba compiles the caller, :mod:`gaitcore.hybrid.walker_kernel`)."""
-    if isinstance(mp, tuple):
+    if mp[wk.KIND] == wk.COMPASS:
         _compass_field(mp, cf, row, t, x, out)
     else:
         _general_field(mp, cf, row, x, out)

@@ -1,17 +1,17 @@
 """The simulator's walker, compiled: one flat array for the compass gait or any walker.
 
-The compiled simulator reads its walker ``mp`` as one of two kinds: the compass gait's
-tuple of constants (:func:`~gaitcore.hybrid.compass_kernel.compass_params`, slot
-:data:`KIND` = :data:`COMPASS`), read by its closed forms, or a general
-:class:`~gaitcore.model.walker.Walker` as one flat float array (:func:`walker_params`,
-slot :data:`KIND` = :data:`GENERAL`): its link tree, the actuated joints, the swing-foot
+The compiled simulator reads its walker ``mp`` as one flat float array of one of two
+kinds: the compass gait's constants (:func:`~gaitcore.hybrid.compass_kernel.compass_params`,
+slot :data:`KIND` = :data:`COMPASS`), read by its closed forms, or a general
+:class:`~gaitcore.model.walker.Walker` (:func:`walker_params`, slot :data:`KIND` =
+:data:`GENERAL`, a read-only array): its link tree, the actuated joints, the swing-foot
 and hip points and the mirror relabelling, read by the model kernels of
 :mod:`gaitcore.model.kernels` (``accelerations``, ``point_state``, ``impact``).
 
-The two kinds have distinct numba types (a tuple, an array), so every kernel taking a
-walker is compiled once per kind, and the functions here choose their kind's code when
-numba compiles the caller (:func:`is_compass`, with ``numba.extending.overload``): a
-compass walk's compiled code holds no general walker's branch or call, and runs the
+The two kinds have distinct numba types (a writable array, a read-only one), so every
+kernel taking a walker is compiled once per kind, and the functions here choose their
+kind's code when numba compiles the caller (:func:`is_compass`, numba's ``overload``):
+a compass walk's compiled code holds no general walker's branch or call, and runs the
 closed forms exactly as before. Called from Python they dispatch at run time.
 
 Slot ``LEG`` holds the walker's stretched leg (:func:`~gaitcore.hybrid.swing.leg_length`),
@@ -40,7 +40,8 @@ _HEAD = KIND + 10
 
 
 def walker_params(walker: Walker) -> np.ndarray:
-    """A walker as the compiled simulator's flat array."""
+    """A walker as the compiled simulator's flat array, read-only (the general walker's
+    numba type, see :func:`is_compass`)."""
     from gaitcore.hybrid.swing import leg_length
 
     d = walker.kernel_data()
@@ -50,19 +51,21 @@ def walker_params(walker: Walker) -> np.ndarray:
     head[N], head[M], head[GRAVITY] = n, m, d.gravity
     head[SW_LINK], head[SW_X], head[SW_Y] = d.swing_link, d.swing_px, d.swing_py
     head[HIP_LINK], head[HIP_X], head[HIP_Y] = d.hip_link, d.hip_px, d.hip_py
-    return np.concatenate([head, d.parent.astype(float), d.geom.ravel(),
-                           d.actuated.astype(float), d.mirror.astype(float),
-                           d.mirror_offset])
+    out = np.concatenate([head, d.parent.astype(float), d.geom.ravel(),
+                          d.actuated.astype(float), d.mirror.astype(float), d.mirror_offset])
+    out.flags.writeable = False
+    return out
 
 
 def is_compass(mp_type: object) -> bool:
-    """Whether a walker argument's numba type is the compass gait's (a tuple)."""
-    return isinstance(mp_type, types.BaseTuple)
+    """Whether a walker argument's numba type is the compass gait's (a writable array;
+    :func:`walker_params` hands out read-only ones)."""
+    return isinstance(mp_type, types.Array) and mp_type.mutable
 
 
 def motors(mp) -> int:
     """Number of motors."""
-    return 1 if isinstance(mp, tuple) else int(mp[M])
+    return 1 if mp[KIND] == COMPASS else int(mp[M])
 
 
 @overload(motors, inline="always")
@@ -110,7 +113,7 @@ def _general_swing_foot(mp, fx0: float, fy0: float, x) -> tuple[float, float, fl
 
 def swing_foot(mp, fx0: float, fy0: float, x) -> tuple[float, float, float, float]:
     """World position and velocity ``(x, y, vx, vy)`` of the swing foot."""
-    if isinstance(mp, tuple):
+    if mp[KIND] == COMPASS:
         return ck.swing_foot(mp, fx0, fy0, x)
     return _general_swing_foot(mp, fx0, fy0, x)
 
@@ -130,7 +133,7 @@ def _general_hip(mp, fx0: float, fy0: float, x) -> tuple[float, float]:
 
 def hip(mp, fx0: float, fy0: float, x) -> tuple[float, float]:
     """World position of the hip."""
-    if isinstance(mp, tuple):
+    if mp[KIND] == COMPASS:
         return ck.hip(mp, fx0, fy0, x)
     return _general_hip(mp, fx0, fy0, x)
 
@@ -179,7 +182,7 @@ def impact(mp, x, nx: float, ny: float, tx: float, ty: float, out) -> bool:
     trailing-foot velocity (2)]`` (world frame), and whether it is valid (the ground
     pushes the landing foot along ``(nx, ny)``, the trailing foot leaves the ground of
     normal ``(tx, ty)``), as :func:`gaitcore.hybrid.impact.impact_map` decides."""
-    if isinstance(mp, tuple):
+    if mp[KIND] == COMPASS:
         return _compass_impact(mp, x, nx, ny, tx, ty, out)
     return _general_impact(mp, x, nx, ny, tx, ty, out)
 
