@@ -1,13 +1,18 @@
 """The simulator's walker, compiled: one flat array for the compass gait or any walker.
 
-The compiled simulator reads its walker from one float array ``mp``. Slot :data:`KIND`
-says which: :data:`COMPASS` (the constants of
-:func:`~gaitcore.hybrid.compass_kernel.compass_params` and its closed forms, unchanged)
-or :data:`GENERAL`, a :class:`~gaitcore.model.walker.Walker` written out by
-:func:`walker_params`: its link tree, the actuated joints, the swing-foot and hip points
-and the mirror relabelling, read by the model kernels of :mod:`gaitcore.model.kernels`
-(``accelerations``, ``point_state``, ``impact``). The functions here dispatch on the
-kind; the compass branch is the closed form, so a compass walk runs exactly as before.
+The compiled simulator reads its walker ``mp`` as one flat float array of one of two
+kinds: the compass gait's constants (:func:`~gaitcore.hybrid.compass_kernel.compass_params`,
+slot :data:`KIND` = :data:`COMPASS`), read by its closed forms, or a general
+:class:`~gaitcore.model.walker.Walker` (:func:`walker_params`, slot :data:`KIND` =
+:data:`GENERAL`, a read-only array): its link tree, the actuated joints, the swing-foot
+and hip points and the mirror relabelling, read by the model kernels of
+:mod:`gaitcore.model.kernels` (``accelerations``, ``point_state``, ``impact``).
+
+The two kinds have distinct numba types (a writable array, a read-only one), so every
+kernel taking a walker is compiled once per kind, and the functions here choose their
+kind's code when numba compiles the caller (:func:`is_compass`, numba's ``overload``):
+a compass walk's compiled code holds no general walker's branch or call, and runs the
+closed forms exactly as before. Called from Python they dispatch at run time.
 
 Slot ``LEG`` holds the walker's stretched leg (:func:`~gaitcore.hybrid.swing.leg_length`),
 the length the guard's tolerances scale with.
@@ -18,7 +23,8 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit
+from numba import njit, types
+from numba.extending import overload
 
 from gaitcore.hybrid import compass_kernel as ck
 from gaitcore.hybrid.compass_kernel import KIND, LEG
@@ -34,7 +40,8 @@ _HEAD = KIND + 10
 
 
 def walker_params(walker: Walker) -> np.ndarray:
-    """A walker as the compiled simulator's flat array."""
+    """A walker as the compiled simulator's flat array, read-only (the general walker's
+    numba type, see :func:`is_compass`)."""
     from gaitcore.hybrid.swing import leg_length
 
     d = walker.kernel_data()
@@ -44,15 +51,28 @@ def walker_params(walker: Walker) -> np.ndarray:
     head[N], head[M], head[GRAVITY] = n, m, d.gravity
     head[SW_LINK], head[SW_X], head[SW_Y] = d.swing_link, d.swing_px, d.swing_py
     head[HIP_LINK], head[HIP_X], head[HIP_Y] = d.hip_link, d.hip_px, d.hip_py
-    return np.concatenate([head, d.parent.astype(float), d.geom.ravel(),
-                           d.actuated.astype(float), d.mirror.astype(float),
-                           d.mirror_offset])
+    out = np.concatenate([head, d.parent.astype(float), d.geom.ravel(),
+                          d.actuated.astype(float), d.mirror.astype(float), d.mirror_offset])
+    out.flags.writeable = False
+    return out
 
 
-@njit(cache=True, inline="always", error_model="numpy")
+def is_compass(mp_type: object) -> bool:
+    """Whether a walker argument's numba type is the compass gait's (a writable array;
+    :func:`walker_params` hands out read-only ones)."""
+    return isinstance(mp_type, types.Array) and mp_type.mutable
+
+
 def motors(mp) -> int:
     """Number of motors."""
     return 1 if mp[KIND] == COMPASS else int(mp[M])
+
+
+@overload(motors, inline="always")
+def _motors(mp):
+    if is_compass(mp):
+        return lambda mp: 1
+    return lambda mp: int(mp[M])
 
 
 @njit(cache=True, error_model="numpy")
@@ -87,20 +107,42 @@ def _point(mp, fx0: float, fy0: float, x, link: int, px: float, py: float):
 
 
 @njit(cache=True, inline="always", error_model="numpy")
+def _general_swing_foot(mp, fx0: float, fy0: float, x) -> tuple[float, float, float, float]:
+    return _point(mp, fx0, fy0, x, int(mp[SW_LINK]), mp[SW_X], mp[SW_Y])
+
+
 def swing_foot(mp, fx0: float, fy0: float, x) -> tuple[float, float, float, float]:
     """World position and velocity ``(x, y, vx, vy)`` of the swing foot."""
     if mp[KIND] == COMPASS:
         return ck.swing_foot(mp, fx0, fy0, x)
-    return _point(mp, fx0, fy0, x, int(mp[SW_LINK]), mp[SW_X], mp[SW_Y])
+    return _general_swing_foot(mp, fx0, fy0, x)
+
+
+@overload(swing_foot, inline="always")
+def _swing_foot(mp, fx0, fy0, x):
+    if is_compass(mp):
+        return lambda mp, fx0, fy0, x: ck.swing_foot(mp, fx0, fy0, x)
+    return lambda mp, fx0, fy0, x: _general_swing_foot(mp, fx0, fy0, x)
 
 
 @njit(cache=True, inline="always", error_model="numpy")
+def _general_hip(mp, fx0: float, fy0: float, x) -> tuple[float, float]:
+    hx, hy, _vx, _vy = _point(mp, fx0, fy0, x, int(mp[HIP_LINK]), mp[HIP_X], mp[HIP_Y])
+    return hx, hy
+
+
 def hip(mp, fx0: float, fy0: float, x) -> tuple[float, float]:
     """World position of the hip."""
     if mp[KIND] == COMPASS:
         return ck.hip(mp, fx0, fy0, x)
-    hx, hy, _vx, _vy = _point(mp, fx0, fy0, x, int(mp[HIP_LINK]), mp[HIP_X], mp[HIP_Y])
-    return hx, hy
+    return _general_hip(mp, fx0, fy0, x)
+
+
+@overload(hip, inline="always")
+def _hip(mp, fx0, fy0, x):
+    if is_compass(mp):
+        return lambda mp, fx0, fy0, x: ck.hip(mp, fx0, fy0, x)
+    return lambda mp, fx0, fy0, x: _general_hip(mp, fx0, fy0, x)
 
 
 @njit(cache=True, error_model="numpy")
@@ -131,11 +173,22 @@ def _general_impact(mp, x, nx: float, ny: float, tx: float, ty: float, out) -> b
 
 
 @njit(cache=True, error_model="numpy")
+def _compass_impact(mp, x, nx: float, ny: float, tx: float, ty: float, out) -> bool:
+    return ck.impact(mp, x[:2], x[2:], nx, ny, tx, ty, out)
+
+
 def impact(mp, x, nx: float, ny: float, tx: float, ty: float, out) -> bool:
     """The foot strike at pre-impact state ``x``: ``out = [q⁺ (n), q̇⁺ (n), impulse (2),
     trailing-foot velocity (2)]`` (world frame), and whether it is valid (the ground
     pushes the landing foot along ``(nx, ny)``, the trailing foot leaves the ground of
     normal ``(tx, ty)``), as :func:`gaitcore.hybrid.impact.impact_map` decides."""
     if mp[KIND] == COMPASS:
-        return ck.impact(mp, x[:2], x[2:], nx, ny, tx, ty, out)
+        return _compass_impact(mp, x, nx, ny, tx, ty, out)
     return _general_impact(mp, x, nx, ny, tx, ty, out)
+
+
+@overload(impact)
+def _impact(mp, x, nx, ny, tx, ty, out):
+    if is_compass(mp):
+        return lambda mp, x, nx, ny, tx, ty, out: _compass_impact(mp, x, nx, ny, tx, ty, out)
+    return lambda mp, x, nx, ny, tx, ty, out: _general_impact(mp, x, nx, ny, tx, ty, out)
