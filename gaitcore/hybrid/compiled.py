@@ -22,7 +22,7 @@ from gaitcore.hybrid.impact import impact_map
 from gaitcore.hybrid.swing import GuardRule, SwingEvents
 from gaitcore.hybrid.terrain_kernel import terrain_arrays
 from gaitcore.hybrid.walk_data import general, ground_reactions, n_motors, outputs_of
-from gaitcore.hybrid.walker_kernel import walker_params
+from gaitcore.hybrid.walker_kernel import check_kind, walker_params
 from gaitcore.model.compass import CompassGait
 from gaitcore.model.walker import Walker
 from gaitcore.terrain.profiles import Blocks, Flat, Polyline, Slope, SteppingStones, Terrain
@@ -72,10 +72,10 @@ def problem(model: CompassGait | Walker, terrain: Terrain, controller: object,
     if isinstance(model, CompassGait) and lift:  # the lift-off check needs the link tree
         model = general(model)
     if isinstance(model, Walker):
-        return (walker_params(model), general_controller_arrays(model, controller),
+        return (check_kind(walker_params(model)), general_controller_arrays(model, controller),
                 terrain_arrays(terrain), rule_arr)
-    return (compass_params(model), controller_arrays(controller), terrain_arrays(terrain),
-            rule_arr)
+    return (check_kind(compass_params(model)), controller_arrays(controller),
+            terrain_arrays(terrain), rule_arr)
 
 
 def run(model: CompassGait | Walker, q0: np.ndarray, dq0: np.ndarray, terrain: Terrain,

@@ -63,6 +63,17 @@ def is_compass(mp_type: object) -> bool:
     return isinstance(mp_type, types.Array) and mp_type.mutable
 
 
+def check_kind(mp: np.ndarray) -> np.ndarray:
+    """``mp`` itself, after checking that its numba type (writable or not) says the same
+    kind as its :data:`KIND` slot: the compiled code chooses the closed forms or the link
+    tree by the type alone (:func:`is_compass`), so a writable copy of a general walker's
+    array would run the compass gait's code on it."""
+    if (mp[KIND] == COMPASS) != mp.flags.writeable:
+        raise ValueError("a compiled walker's array must be writable exactly when it is the "
+                         "compass gait's (compass_params); use walker_params for a Walker")
+    return mp
+
+
 def motors(mp) -> int:
     """Number of motors."""
     return 1 if mp[KIND] == COMPASS else int(mp[M])

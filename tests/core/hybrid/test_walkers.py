@@ -185,3 +185,23 @@ def test_a_python_law_runs_on_the_scipy_engine():
     assert_engines_agree(a, b, walker.total_mass * walker.gravity)
     with pytest.raises(ValueError, match="engine='compiled'"):
         simulate(walker, q0, dq0, controller=lambda t, q, dq: np.zeros(4), engine="compiled")
+
+
+def test_the_compiled_walker_kind_is_its_arrays_type():
+    """The compiled code picks the compass closed forms or the link tree by the walker
+    array's numba type (writable or read-only): the arrays handed to the kernel say the
+    same kind as their KIND slot, and a writable copy of a general walker's is refused."""
+    from gaitcore.hybrid.compass_kernel import KIND, compass_params
+    from gaitcore.hybrid.compiled import problem
+    from gaitcore.hybrid.walker_kernel import COMPASS, GENERAL, check_kind, walker_params
+
+    compass = problem(CompassGait.goswami(), Flat(), None, GuardRule())[0]
+    assert compass[KIND] == COMPASS and compass.flags.writeable
+    general = problem(walker_preset("rabbit"), Flat(), None, GuardRule())[0]
+    assert general[KIND] == GENERAL and not general.flags.writeable
+    with pytest.raises(ValueError, match="writable exactly when"):
+        check_kind(walker_params(walker_preset("rabbit")).copy())
+    frozen = compass_params(CompassGait.goswami())
+    frozen.flags.writeable = False
+    with pytest.raises(ValueError, match="writable exactly when"):
+        check_kind(frozen)
