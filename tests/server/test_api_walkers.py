@@ -282,3 +282,17 @@ def test_walkers_beyond_the_forms_bounds_are_described_as_they_are(client):
     r = client.post("/api/walkers/describe", json={"model": params})
     assert r.status_code == 200, r.text
     assert r.json()["masses"][0]["mass"] == 1.1e5
+
+
+def test_a_description_beyond_the_forms_bounds_still_meets_its_own_schema(client):
+    """The response's form carries the walker's numbers as they are, so the response
+    model cannot hold the input spec's bounds (a 5 t hip and 70 m legs lump a 1.6e6 kg·m²
+    stance link): the body validates against its own response model."""
+    from server.api.schemas.walker_description import WalkerDescription
+
+    params = {"kind": "compass", "gravity": 85.6, "hip_mass": 5488.8, "leg_mass": 711.6,
+              "leg_com_from_foot": 19.35, "leg_inertia": 6.1e-05, "leg_length": 70.6}
+    r = client.post("/api/walkers/describe", json={"model": params})
+    assert r.status_code == 200, r.text
+    WalkerDescription.model_validate(r.json())
+    assert max(link["inertia"] for link in r.json()["form"]["links"]) > 1e5

@@ -176,7 +176,11 @@ class WalkerDescription(BaseModel):
     masses: list[Mass]
     points: dict[str, tuple[float, float]] = Field(description="named points, world [m]")
     parameters: list[Parameter]
-    form: LinksWalker = Field(description="the walker as a 'links' spec: edit and send it")
+    form: dict[str, Any] = Field(
+        description="the walker as a 'links' spec (LinksWalker): edit and send it. Its numbers "
+                    "are the walker's own, also where they lie beyond the spec's input bounds "
+                    "(a URDF's gravity, a compass stance link lumping two masses): sent back, "
+                    "those answer 422")
 
     @classmethod
     def from_core(cls, walker: Walker, preset: str | None, description: str,
@@ -204,4 +208,4 @@ class WalkerDescription(BaseModel):
             can_walk=walker.mirror is not None, posture=[float(v) for v in qq],
             posture_source=source, segments=segments, joints=joints, masses=masses,
             points={k: _pair(v) for k, v in d.points.items()}, parameters=parameters(form),
-            form=form)
+            form=form.model_dump(mode="json"))
