@@ -460,6 +460,28 @@ def touchdown_from(path: np.ndarray, spec: Any) -> float:
     return max(float(x[low].max()) if low.any() else ms, ms + 1e-6)
 
 
+
+def analyse_all(analyse: Callable[[Any], dict], jobs: list, workers: int | None,
+                progress: Progress | None) -> list[dict]:
+    """``analyse(job)`` for every job, in order: in this process (``workers = 1``) or on a
+    pool of ``workers`` processes (default all cores), reporting ``progress(done, total)``."""
+    workers = (os.cpu_count() or 1) if workers is None else int(workers)
+    if workers < 1:
+        raise ValueError(f"workers must be ≥ 1, got {workers}")
+    rows: list[dict] = []
+    if workers == 1:
+        for row in map(analyse, jobs):
+            rows.append(row)
+            if progress:
+                progress(len(rows), len(jobs))
+    else:
+        with ProcessPoolExecutor(max_workers=workers) as pool:
+            for row in pool.map(analyse, jobs, chunksize=max(1, len(jobs) // (8 * workers))):
+                rows.append(row)
+                if progress:
+                    progress(len(rows), len(jobs))
+    return rows
+
 def build_library(model: CompassGait, spec: LibrarySpec | None = None, *,
                   workers: int | None = None, progress: Progress | None = None
                   ) -> PrimitiveLibrary:
@@ -480,21 +502,7 @@ def build_library(model: CompassGait, spec: LibrarySpec | None = None, *,
     n = len(configs)
     jobs = [(model, spec, a, b, s, configs) for a in range(n) for b in range(n)
             for s in range(len(spec.shapes))]
-    workers = (os.cpu_count() or 1) if workers is None else int(workers)
-    if workers < 1:
-        raise ValueError(f"workers must be ≥ 1, got {workers}")
-    rows: list[dict] = []
-    if workers == 1:
-        for row in map(_analyse, jobs):
-            rows.append(row)
-            if progress:
-                progress(len(rows), len(jobs))
-    else:
-        with ProcessPoolExecutor(max_workers=workers) as pool:
-            for row in pool.map(_analyse, jobs, chunksize=max(1, len(jobs) // (8 * workers))):
-                rows.append(row)
-                if progress:
-                    progress(len(rows), len(jobs))
+    rows = analyse_all(_analyse, jobs, workers, progress)
     delta = np.array([_impact_delta(model, spec, configs, c) for c in range(n)])
     return assemble(model, spec, configs, delta, rows)
 

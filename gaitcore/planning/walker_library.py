@@ -24,9 +24,7 @@ the viability map and the planners work on it unchanged.
 
 from __future__ import annotations
 
-import os
 from collections.abc import Callable
-from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -38,6 +36,7 @@ from gaitcore.planning.library import (
     MAX_CONFIGURATIONS,
     TABLE,
     PrimitiveLibrary,
+    analyse_all,
     assemble,
     touchdown_from,
 )
@@ -275,22 +274,7 @@ def build_walker_library(walker: Walker, spec: GaitLibrarySpec | None = None, *,
     n = len(configs)
     jobs = [(walker, spec, a, b, s, postures[a], postures[b], h0, c) for a in range(n)
             for b in range(n) for s in range(len(spec.shapes))]
-    workers = (os.cpu_count() or 1) if workers is None else int(workers)
-    if workers < 1:
-        raise ValueError(f"workers must be ≥ 1, got {workers}")
-    rows: list[dict] = []
-    if workers == 1:
-        results = map(_analyse, jobs)
-        for row in results:
-            rows.append(row)
-            if progress:
-                progress(len(rows), len(jobs))
-    else:
-        with ProcessPoolExecutor(max_workers=workers) as pool:
-            for row in pool.map(_analyse, jobs, chunksize=max(1, len(jobs) // (8 * workers))):
-                rows.append(row)
-                if progress:
-                    progress(len(rows), len(jobs))
+    rows = analyse_all(_analyse, jobs, workers, progress)
     # δ into b = c Δ(q⁻_b) v_b: the phase rate after the impact per unit θ̇⁻.
     delta = np.array([float(c @ strike(walker, p.q, p.v)[1]) for p in postures])
     return assemble(walker, spec, configs, delta, rows, coefficient_shape=(h0.shape[0],
