@@ -27,8 +27,8 @@ from typing import Any
 
 import numpy as np
 
-from gaitcore import CompassGait, LimitCycle, Simulation, Terrain, to_drake
-from server.api.schemas.dynamics import DynamicsResult
+from gaitcore import CompassGait, LimitCycle, Simulation, Terrain, Walker, to_drake
+from server.api.schemas.dynamics import DynamicsResult, WalkerDynamicsResult
 from server.api.schemas.limit_cycle import LimitCycleResult
 from server.api.schemas.simulate import SimulateResult
 from server.api.schemas.terrain_result import TerrainResult
@@ -118,6 +118,27 @@ def dynamics_result(model: CompassGait, q: np.ndarray, dq: np.ndarray, u: float,
         "angular_momentum": float(model.angular_momentum(q, dq, about=stance_foot,
                                                          stance_foot=stance_foot)),
         "points": {k: v.tolist() for k, v in points.items()},
+    })
+
+
+def walker_dynamics_result(walker: Walker, q: np.ndarray, dq: np.ndarray, u: np.ndarray,
+                           stance_foot: Sequence[float]) -> WalkerDynamicsResult:
+    """A general walker's M, C, G, h, B, q̈, energies, angular momentum and points."""
+    names = [k.joint_name or k.name for k in walker.links]
+    return WalkerDynamicsResult.model_validate({
+        "walker": walker.name, "coordinates": names,
+        "motors": [names[i] for i in walker.actuated], "q": q.tolist(), "dq": dq.tolist(),
+        "u": u.tolist(), "mass_matrix": walker.mass_matrix(q).tolist(),
+        "coriolis": walker.coriolis(q, dq).tolist(),
+        "gravity_vector": walker.gravity_vector(q).tolist(),
+        "bias": walker.bias(q, dq).tolist(), "B": walker.B.tolist(),
+        "accelerations": walker.accelerations(q, dq, u).tolist(),
+        "kinetic_energy": float(walker.kinetic_energy(q, dq)),
+        "potential_energy": float(walker.potential_energy(q, stance_foot[1])),
+        "energy": float(walker.energy(q, dq, stance_foot[1])),
+        "angular_momentum": float(walker.angular_momentum(q, dq, about=stance_foot,
+                                                          stance_foot=stance_foot)),
+        "points": {k: v.tolist() for k, v in walker.points_of(q, stance_foot).items()},
     })
 
 

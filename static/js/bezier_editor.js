@@ -2,23 +2,30 @@
 // Bézier coefficients ϑ_i as draggable handles at their abscissae θ0 + i (θf − θ0)/n
 // (the monotone formulation, docs/theory.md §7.2). Mouse/touch: drag a handle up or down.
 // Keyboard: Tab to a handle; ↑/↓ move it by 0.01 rad (Shift: 0.1, Alt: 0.001); ←/→ go to
-// the neighbouring handle; Home/End to the first/last.
+// the neighbouring handle; Home/End to the first/last. The same editor draws one output
+// h_d(θ) of a general walker (its labels given to the constructor).
 
 import { svg } from "./plots.js";
 
 const PAD = { left: 56, right: 14, top: 12, bottom: 38 };
 
+const COMPASS_LABELS = {
+  x: "θ = q1, stance angle [rad]", y: "q2 = φ(θ) [rad]",
+  group: "constraint φ(θ): swing angle q2 against stance angle q1", handle: "Bézier coefficient",
+};
+
 export class BezierEditor extends EventTarget {
-  constructor(node) {
+  /** `labels`: {x, y} axis labels, `group` the editor's and `handle` each handle's name. */
+  constructor(node, labels = {}) {
     super();
     this.node = node;
+    this.labels = { ...COMPASS_LABELS, ...labels };
     this.constraint = null;
     this.curve = null; // {theta, phi} from POST /api/constraints/evaluate
     this.range = null;
     this.dragging = null;
     this.focusIndex = null;
-    this.el = svg("svg", { class: "bezier-editor", role: "group",
-                           "aria-label": "constraint φ(θ): swing angle q2 against stance angle q1" });
+    this.el = svg("svg", { class: "bezier-editor", role: "group", "aria-label": this.labels.group });
     node.append(this.el);
     new ResizeObserver(() => this.draw()).observe(node);
   }
@@ -100,7 +107,7 @@ export class BezierEditor extends EventTarget {
     c.coefficients.forEach((v, i) => {
       const handle = svg("circle", {
         cx: this._sx(xs[i]), cy: this._sy(v), r: 8, class: "handle", tabindex: 0, role: "slider",
-        "data-index": i, "aria-label": `Bézier coefficient ϑ${i} [rad]`,
+        "data-index": i, "aria-label": `${this.labels.handle} ϑ${i} [rad]`,
         "aria-valuenow": v.toFixed(4), "aria-valuetext": `ϑ${i} = ${v.toFixed(4)} rad`,
         "aria-valuemin": r.y0.toFixed(3), "aria-valuemax": r.y1.toFixed(3),
       });
@@ -134,10 +141,10 @@ export class BezierEditor extends EventTarget {
       g.append(label);
     }
     const xl = svg("text", { x: (PAD.left + w - PAD.right) / 2, y: h - 6, "text-anchor": "middle", class: "axis-label" });
-    xl.textContent = "θ = q1, stance angle [rad]";
+    xl.textContent = this.labels.x;
     const yl = svg("text", { x: 12, y: (PAD.top + h - PAD.bottom) / 2, "text-anchor": "middle", class: "axis-label",
                              transform: `rotate(-90 12 ${(PAD.top + h - PAD.bottom) / 2})` });
-    yl.textContent = "q2 = φ(θ) [rad]";
+    yl.textContent = this.labels.y;
     g.append(xl, yl);
     this.el.append(g);
   }

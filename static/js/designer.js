@@ -6,10 +6,17 @@
 //
 // Endpoints: POST /api/constraints/evaluate (φ samples), POST /api/zero-dynamics, and
 // GET /api/gaits for the named HZD gaits when the server has it.
+//
+// "Design for" switches to the walker picked in the Walkers tab (RABBIT, the three-link
+// walker, a URDF): one editor per motor (output_editors.js) for its outputs
+// y = H₀ q − h_d(θ), and the same portrait, interval, δ, Z* and return map, from the
+// general walker's answers of the same endpoints (docs/theory.md §13). `loadOutputs` puts
+// a found gait (POST /api/gaits/optimize's `constraint`) into the editors.
 
 import * as api from "./api.js";
 import { BezierEditor } from "./bezier_editor.js";
 import { el, field, fmt, setStatus, showFieldErrors } from "./dom.js";
+import { OutputEditors } from "./output_editors.js";
 import { linePlot } from "./plots.js";
 
 const HALF_PI = Math.PI / 2;
@@ -66,6 +73,13 @@ const LIMIT_TEXT = {
   normal_force: "the normal-force limit", friction: "the friction cone",
 };
 
+/** A binding limit's name as the API gives it ("torque:left_knee" for a general walker). */
+function limitText(name) {
+  if (name in LIMIT_TEXT) return LIMIT_TEXT[name];
+  const joint = /^torque:(.+)$/.exec(name || "");
+  return joint ? `the torque limit of ${joint[1]}` : name;
+}
+
 export class Designer extends EventTarget {
   constructor(root, store, model) {
     super();
@@ -76,6 +90,8 @@ export class Designer extends EventTarget {
     this.seq = 0;
     this.controllers = [];
     this.result = null;
+    this.mode = "compass";
+    this.walkers = null;
   }
 
   async init() {
@@ -139,7 +155,18 @@ export class Designer extends EventTarget {
       min_normal_force: field({ id: "design-fn", name: "min_normal_force", label: "Normal force F_n ≥", unit: "N",
                                 optional: true, hint: "empty: no limit", onChange: () => this.setLimits() }),
     };
+    this.f.family = field({ id: "design-family", label: "Design for", value: "compass",
+                            options: [["compass", "the compass gait (left panel)"]],
+                            onChange: (v) => this.useFamily(v) });
+    this.f.step_length = field({ id: "outputs-step", name: "step_length", label: "Initial design's step", unit: "m",
+                                 value: 0.3, min: 0, max: 5, step: 0.05,
+                                 hint: "feet apart at the strike; straight-line outputs" });
+    this.restartButton = el("button", { type: "button", class: "secondary", id: "outputs-restart",
+                                        text: "Start from the initial design", onclick: () => this._startWalker() });
     const f = this.f;
+    this.outputs = new OutputEditors();
+    this.outputs.addEventListener("edit", () => this.refresh());
+    this.outputs.addEventListener("dragend", () => this._dragEnded());
     this.editorNode = el("div", { class: "plot editor-host" });
     this.editor = new BezierEditor(this.editorNode);
     this.editor.addEventListener("edit", (e) => this._coefficientsEdited(e.detail.coefficients));
@@ -161,9 +188,12 @@ export class Designer extends EventTarget {
 
     this.bezierFields = el("div", { class: "field-grid" }, f.degree.root, f.slope_start.root, f.slope_end.root);
     this.lineFields = el("div", { class: "field-grid" }, f.line_slope.root, f.offset.root);
+    this.compassFields = el("div", { class: "field-grid" }, f.source.root, f.kind.root, f.theta0.root, f.thetaf.root);
+    this.walkerFields = el("div", { class: "field-grid", hidden: true }, f.step_length.root,
+                           el("div", { class: "actions" }, this.restartButton));
     const controls = el("div", { class: "designer-controls" },
-      el("div", { class: "field-grid" }, f.source.root, f.kind.root, f.theta0.root, f.thetaf.root),
-      this.bezierFields, this.lineFields,
+      el("div", { class: "field-grid" }, f.family.root),
+      this.compassFields, this.walkerFields, this.bezierFields, this.lineFields,
       el("details", { class: "limits", open: true }, el("summary", { text: "Limits and ground" }),
         el("div", { class: "field-grid" }, f.ground.root, f.u_max.root, f.mu.root, f.min_normal_force.root)));
 
@@ -173,10 +203,10 @@ export class Designer extends EventTarget {
       portrait: el("div", { class: "plot", id: "plot-portrait" }),
       map: el("div", { class: "plot", id: "plot-return-map" }),
     };
+    this.compassEditor = el("figure", { class: "card" }, el("figcaption", { text: "Constraint φ(θ): drag a handle, or focus it and use ↑/↓ (Shift ×10, Alt ×0.1), ←/→ for the next" }),
+      this.editorNode, this.coeffList, el("div", { class: "actions" }, this.undoButton, this.redoButton));
     r.append(
-      el("h2", { text: "Gait designer" }), this.availability, controls,
-      el("figure", { class: "card" }, el("figcaption", { text: "Constraint φ(θ): drag a handle, or focus it and use ↑/↓ (Shift ×10, Alt ×0.1), ←/→ for the next" }),
-        this.editorNode, this.coeffList, el("div", { class: "actions" }, this.undoButton, this.redoButton)),
+      el("h2", { text: "Gait designer" }), this.availability, controls, this.compassEditor, this.outputs.root,
       this.status,
       el("section", { class: "card", "aria-labelledby": "readout-h" }, el("h3", { id: "readout-h", text: "Entry speeds, impact and fixed point" }), this.readout),
       el("div", { class: "plot-grid" },
@@ -223,6 +253,7 @@ export class Designer extends EventTarget {
 
   /** Put the scenario's gait into the controls and recompute. */
   load() {
+    if (this.mode !== "compass") this._showFamily("compass");
     const { gait, design } = this.store.s;
     const c = gait.constraint, f = this.f;
     f.source.input.value = gait.source;
@@ -292,6 +323,7 @@ export class Designer extends EventTarget {
   /** Load a constraint spec from elsewhere (a shape-sweep cell), with the design limits
    * it was analysed under; one step to undo. */
   loadConstraint(constraint, design = {}) {
+    if (this.mode !== "compass") this._showFamily("compass");
     this.history.at = 0;
     this._remember();
     this.store.update((s) => {
@@ -410,7 +442,9 @@ export class Designer extends EventTarget {
   /** The body of POST /api/zero-dynamics for the current scenario. */
   zeroDynamicsRequest(portrait = []) {
     const d = this.store.s.design;
-    const body = { model: this.model.spec(), constraint: this.constraint(), num: 501, max_points: 251,
+    const walker = this.mode === "walker";
+    const body = { model: walker ? this.walkerSpec : this.model.spec(),
+                   constraint: walker ? this.outputs.constraint : this.constraint(), num: 501, max_points: 251,
                    portrait_z0: portrait };
     for (const k of ["u_max", "mu", "min_normal_force"]) if (d[k] !== null && d[k] !== undefined && d[k] !== "") body[k] = d[k];
     if (d.slope) body.slope = d.slope;
@@ -446,7 +480,9 @@ export class Designer extends EventTarget {
    * after one round trip.
    */
   async _fetch() {
-    if (!this.model.valid) {
+    const walker = this.mode === "walker";
+    if (walker && !this.outputs.constraint) return;
+    if (!walker && !this.model.valid) {
       setStatus(this.status, "Fix the walker's parameters first: the numbers and plots below are for the last "
         + "valid walker.", "warn");
       this.root.dataset.stale = "true";
@@ -455,22 +491,27 @@ export class Designer extends EventTarget {
     const seq = ++this.seq;
     const ctrl = new AbortController();
     this.controllers = [ctrl];
-    const constraint = this.constraint();
+    const constraint = walker ? this.outputs.constraint : this.constraint();
+    const model = walker ? this.walkerSpec : this.model.spec();
     this.root.dataset.busy = "true";
     const opts = { signal: ctrl.signal };
     try {
       const curve = this.available.evaluate
-        ? api.post("/api/constraints/evaluate", { model: this.model.spec(), constraint, num: 201 }, opts) : null;
+        ? api.post("/api/constraints/evaluate", { model, constraint, num: 201 }, opts) : null;
       const speeds = this.result ? this._entrySpeeds(this.result) : [];
       const analysis = this.available.zd ? api.post("/api/zero-dynamics", this.zeroDynamicsRequest(speeds), opts) : null;
       const [sampled, zd] = await Promise.all([curve, analysis]);
       if (seq !== this.seq) return;
-      if (sampled) this.editor.setCurve(sampled);
+      if (sampled) {
+        if (walker) this.outputs.setCurves(sampled);
+        else this.editor.setCurve(sampled);
+      }
       if (zd) this._show(zd);
       delete this.root.dataset.stale;
       this._clearErrors();
       setStatus(this.status, "");
-      if (zd && !this._pending && this.editor.dragging === null) await this._refine(seq, speeds, opts);
+      const dragging = walker ? this.outputs.dragging : this.editor.dragging !== null;
+      if (zd && !this._pending && !dragging) await this._refine(seq, speeds, opts);
       this.root.dataset.seq = String(seq);
       this.root.dataset.state = zd ? "ok" : "curve-only";
     } catch (err) {
@@ -501,6 +542,84 @@ export class Designer extends EventTarget {
       await this._refine(seq, speeds, {});
     } catch (err) {
       if (seq === this.seq) setStatus(this.status, err.message, "error");
+    } finally {
+      if (seq === this.seq) delete this.root.dataset.busy;
+    }
+  }
+
+  // -- a general walker's outputs ---------------------------------------------------------
+  /** Offer the walker picked in the Walkers tab (walker.js's WalkerPanel) as "Design for". */
+  attachWalkers(walkers) {
+    this.walkers = walkers;
+    const option = el("option", { value: "walker" });
+    this.f.family.input.append(option);
+    const label = () => {
+      const d = walkers.description;
+      option.textContent = d ? `${d.preset || d.name} (the Walkers tab's walker)` : "the Walkers tab's walker";
+      option.disabled = !d || !d.actuated.length || !d.can_walk;
+    };
+    label();
+    walkers.addEventListener("change", () => {
+      label();
+      if (this.mode === "walker") this._startWalker();
+    });
+  }
+
+  /** Design for the compass gait of the left panel, or for the Walkers tab's walker. */
+  useFamily(family) {
+    if (family === "walker") this._startWalker();
+    else this.load();
+  }
+
+  _showFamily(family) {
+    this.mode = family;
+    const walker = family === "walker";
+    this.f.family.input.value = family;
+    this.root.dataset.family = family;
+    for (const node of [this.compassFields, this.compassEditor]) node.hidden = walker;
+    this.walkerFields.hidden = !walker;
+    this.outputs.root.hidden = !walker;
+    if (walker) {
+      this.bezierFields.hidden = true;
+      this.lineFields.hidden = true;
+    }
+    this.result = null;
+  }
+
+  /** The Walkers tab's walker from the gait optimiser's initial design (its outputs). */
+  _startWalker() {
+    const step = this.f.step_length.value();
+    return this.loadOutputs({ kind: "initial", step_length: Number.isFinite(step) && step > 0 ? step : 0.3 });
+  }
+
+  /**
+   * Edit a general walker's outputs: `constraint` is an 'outputs' spec or the `constraint` of a
+   * POST /api/gaits/optimize result (H0, c, theta_plus, theta_minus, degree, coefficients), or
+   * {kind: "initial", step_length}; `spec` the walker (default the Walkers tab's pick).
+   */
+  async loadOutputs(constraint, spec = null) {
+    if (!this.walkers && !spec) return;
+    const model = spec ?? this.walkers.spec();
+    const name = this.walkers?.description ? (this.walkers.description.preset || this.walkers.description.name) : "walker";
+    this._showFamily("walker");
+    this.walkerSpec = model;
+    this.outputs.constraint = null;
+    const body = { model, constraint: constraint.kind ? constraint : { kind: "outputs", ...constraint }, num: 201 };
+    const seq = ++this.seq;
+    this.root.dataset.busy = "true";
+    setStatus(this.status, constraint.kind === "initial" ? "Designing a first gait for the walker…" : "", "info");
+    try {
+      const out = await api.post("/api/constraints/evaluate", body);
+      if (seq !== this.seq || this.mode !== "walker") return;
+      this.outputs.set(out.constraint, out.outputs.map((o) => o.name), out.walker || name);
+      this.outputs.setCurves(out);
+      setStatus(this.status, "");
+      this.refresh();
+    } catch (err) {
+      if (seq !== this.seq) return;
+      if (err instanceof api.ApiError && err.status === 422) this._showErrors(err);
+      else setStatus(this.status, err.message, "error");
+      this.root.dataset.state = "error";
     } finally {
       if (seq === this.seq) delete this.root.dataset.busy;
     }
@@ -573,17 +692,18 @@ export class Designer extends EventTarget {
     }));
     // The speeds allowed at each θ under the limits, as the API gives them (feasible_band;
     // z_hi null: nothing bounds Z above there).
+    // A general walker's answer has no pointwise band: its portrait is not shaded.
     const band = zd.feasible_band;
     const big = 1e9;
-    this.portraitShade = [
+    this.portraitShade = band ? [
       { x: zd.theta, lo: zd.theta.map(() => -big), hi: band.z_lo.map((v) => v ?? 0), fill: "rgba(201, 42, 42, 0.14)" },
       { x: zd.theta, lo: band.z_hi.map((v) => v ?? big), hi: zd.theta.map(() => big), fill: "rgba(201, 42, 42, 0.14)" },
-    ];
+    ] : [];
     this.portraitPlot.plot.destroy();
     this.plots.portrait.replaceChildren();
     this.portraitPlot = linePlot(this.plots.portrait, {
       x: { label: "θ", unit: "rad" }, y: { label: "θ̇²", unit: "rad²/s²" }, series, height: 260,
-      shade: () => this.portraitShade, overlay: () => this.orbit ? [this.orbit] : [],
+      shade: () => this.portraitShade, overlay: () => (this.orbit && this.mode === "compass" ? [this.orbit] : []),
     });
     this.portraitPlot.setData(zd.theta, curves);
     this.plots.portrait.dataset.entrySpeeds = JSON.stringify(zd.portrait.map((c) => c.z0));
@@ -633,10 +753,10 @@ export class Designer extends EventTarget {
     const at = (th) => (th === null ? "" : `at θ = ${fmt(th, 5)} rad`);
     const rows = [
       item("interval-lo", "Z0 lower bound", iv.z_lo, `${fmt(iv.z_lo, 6)} rad²/s²`, iv.z_lo === null ? "" : `θ̇0 > ${fmt(sq(iv.z_lo), 5)} rad/s`),
-      item("interval-lower-limit", "binds below", iv.lower_limit, LIMIT_TEXT[iv.lower_limit] || iv.lower_limit, at(iv.theta_lo)),
+      item("interval-lower-limit", "binds below", iv.lower_limit, limitText(iv.lower_limit), at(iv.theta_lo)),
       item("interval-hi", "Z0 upper bound", iv.z_hi, iv.z_hi === null ? "none (∞)" : `${fmt(iv.z_hi, 6)} rad²/s²`,
            iv.z_hi === null ? "" : `θ̇0 < ${fmt(sq(iv.z_hi), 5)} rad/s`),
-      item("interval-upper-limit", "binds above", iv.upper_limit, LIMIT_TEXT[iv.upper_limit] || iv.upper_limit, at(iv.theta_hi)),
+      item("interval-upper-limit", "binds above", iv.upper_limit, limitText(iv.upper_limit), at(iv.theta_hi)),
       item("interval-message", "interval", iv.feasible, iv.message),
       item("impact-delta", "δ (θ̇⁺ = δ θ̇⁻)", imp.delta, fmt(imp.delta, 6), `invariance defect ${fmt(imp.invariance_defect, 3)}`),
       item("step-gain", "Γ(θf), Ψ(θf)", zd.Gamma_f, `${fmt(zd.Gamma_f, 6)}, ${fmt(zd.Psi_f, 6)} rad²/s²`),

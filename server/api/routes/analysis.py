@@ -15,6 +15,7 @@ from gaitcore import LibrarySpec
 from server.api.errors import InputError, core_input, error_responses
 from server.api.routes.jobs import job_time_limit, submit_job
 from server.api.schemas.analysis import (
+    COMPASS_ANALYSES,
     MAX_AXIS,
     MAX_BASIN_POINTS,
     MAX_BASIN_STATE_STEPS,
@@ -24,7 +25,7 @@ from server.api.schemas.analysis import (
     BifurcationRequest,
     ShapeSweepRequest,
 )
-from server.api.schemas.common import build_model
+from server.api.schemas.common import compass_only
 from server.api.schemas.jobs import JobInfo
 from server.compute.estimates import require_fits
 from server.services import ServicesDep
@@ -50,7 +51,8 @@ SHAPE_EXAMPLES = {
                             "step_length": 0.3}},
 }
 RESULTS = ("Follow it at GET /api/jobs/{id}/events; when it succeeds, download the result "
-           "at GET /api/results/{result_id}.json or .csv.")
+           "at GET /api/results/{result_id}.json or .csv. Each analysis is the compass gait's: "
+           "any other walker is a 422 saying what to use instead.")
 
 
 @router.post("/bifurcation", response_model=JobInfo, status_code=202,
@@ -68,8 +70,7 @@ async def bifurcation(body: Annotated[BifurcationRequest,
                                       Body(openapi_examples=BIFURCATION_EXAMPLES)],
                       services: ServicesDep) -> JobInfo:
     limit = job_time_limit(services, body.time_limit)
-    with core_input(("body", "model")):
-        model = build_model(body.model)
+    model = compass_only(body.model, *COMPASS_ANALYSES["bifurcation"])
     with core_input(("body", "start")):
         q, dq = body.start.seed()
     options = {"transient": body.transient, "record": body.record, "tol": body.tol}
@@ -92,8 +93,7 @@ async def bifurcation(body: Annotated[BifurcationRequest,
 async def basin(body: Annotated[BasinRequest, Body(openapi_examples=BASIN_EXAMPLES)],
                 services: ServicesDep) -> JobInfo:
     limit = job_time_limit(services, body.time_limit)
-    with core_input(("body", "model")):
-        model = build_model(body.model)
+    model = compass_only(body.model, *COMPASS_ANALYSES["basin"])
     with core_input(("body", "guess")):
         q, dq = body.guess.seed()
     return submit_job(services, "basin", "basin",
@@ -113,8 +113,7 @@ async def basin(body: Annotated[BasinRequest, Body(openapi_examples=BASIN_EXAMPL
 async def shape_sweep(body: Annotated[ShapeSweepRequest, Body(openapi_examples=SHAPE_EXAMPLES)],
                       services: ServicesDep) -> JobInfo:
     limit = job_time_limit(services, body.time_limit)
-    with core_input(("body", "model")):
-        model = build_model(body.model)
+    model = compass_only(body.model, *COMPASS_ANALYSES["shape_sweep"])
     if math.hypot(body.step_length, body.height_change) >= 2 * model.leg_length:
         raise InputError(f"the configuration ({body.step_length}, {body.height_change}) m is "
                          f"beyond the reach of legs of length {model.leg_length} m",

@@ -1,15 +1,22 @@
-"""POST /api/dynamics: M, C, G, accelerations and energies at one state."""
+"""POST /api/dynamics: M, C, G, accelerations and energies at one state, of any walker."""
 
 from __future__ import annotations
 
 from typing import Annotated
 
+import numpy as np
 from fastapi import APIRouter, Body
 
-from server.api.convert import dynamics_result
-from server.api.errors import core_input, error_responses
-from server.api.schemas.common import build_model
-from server.api.schemas.dynamics import DynamicsRequest, DynamicsResult
+from server.api.convert import dynamics_result, walker_dynamics_result
+from server.api.errors import InputError, core_input, error_responses
+from server.api.schemas.common import compass_of
+from server.api.schemas.dynamics import (
+    CoordinatesState,
+    DynamicsRequest,
+    DynamicsResult,
+    WalkerDynamicsResult,
+)
+from server.api.schemas.walker import build_walker
 
 router = APIRouter(tags=["dynamics"])
 
@@ -22,17 +29,56 @@ EXAMPLES = {
                                  "leg_com_from_foot": 0.5, "leg_inertia": 0.4167,
                                  "hip_mass": 0.0, "gravity": 9.81},
                        "state": {"convention": "seed", "q": [1.8, -3.6], "dq": [0.5, -1.0]}}},
+    "rabbit": {"summary": "RABBIT standing straight, rates and four motor torques",
+               "value": {"model": "rabbit", "u": [10.0, -5.0, 5.0, 0.0],
+                         "state": {"convention": "coordinates",
+                                   "q": [1.5708, 0.0, -3.1416, 3.1416, 0.0],
+                                   "dq": [0.5, 0.0, 0.0, 0.0, 0.0]}}},
 }
 
 
-@router.post("/dynamics", response_model=DynamicsResult,
+def _general(body: DynamicsRequest) -> WalkerDynamicsResult:
+    with core_input(("body", "model")):
+        walker = build_walker(body.model)
+    if not isinstance(body.state, CoordinatesState):
+        raise InputError(f"walker {walker.name!r} has {walker.n} coordinates: give the state "
+                         f"as {{convention: 'coordinates', q, dq}} (seed and Drake states "
+                         f"are the compass gait's)", ("body", "state"))
+    q, dq = body.state.seed()
+    if q.size != walker.n:
+        raise InputError(f"q and dq must have the walker's n = {walker.n} coordinates, got "
+                         f"{q.size}", ("body", "state", "coordinates", "q"))
+    m = len(walker.actuated)
+    u = np.full(m, float(body.u)) if isinstance(body.u, float) else np.array(body.u)
+    if u.size != m:
+        motors = ", ".join(walker.links[i].joint_name or walker.links[i].name
+                           for i in walker.actuated)
+        raise InputError(f"u must be one number or one per motor ({m}: {motors}), got "
+                         f"{u.size}", ("body", "u"))
+    return walker_dynamics_result(walker, q, dq, u, body.stance_foot)
+
+
+@router.post("/dynamics", response_model=DynamicsResult | WalkerDynamicsResult,
              responses=error_responses(413, 422), summary="Equations of motion at a state",
              description="`M q̈ + C q̇ + G = B u` (docs/theory.md §3) at the state, in seed "
                          "coordinates or Drake's; with accelerations, energies, the angular "
-                         "momentum about the stance foot and the points' world positions.")
+                         "momentum about the stance foot and the points' world positions. "
+                         "Any other walker (RABBIT, the three-link walker, links, a URDF) "
+                         "answers WalkerDynamicsResult at a state of its own n coordinates "
+                         "({convention: 'coordinates', q, dq}; docs/theory.md §4.2): M, C, "
+                         "G, h = C q̇ + G, B, q̈ under `u` (one number for every motor or one "
+                         "per motor), energies, angular momentum and every named point.")
 def dynamics(body: Annotated[DynamicsRequest, Body(openapi_examples=EXAMPLES)]
-             ) -> DynamicsResult:
+             ) -> DynamicsResult | WalkerDynamicsResult:
+    model = compass_of(body.model)
+    if model is None:
+        return _general(body)
+    if isinstance(body.state, CoordinatesState) and len(body.state.q) != 2:
+        raise InputError(f"the compass gait has 2 coordinates, got {len(body.state.q)}",
+                         ("body", "state", "coordinates", "q"))
+    if isinstance(body.u, list):
+        raise InputError("the compass gait has one motor, the hip: u must be one number",
+                         ("body", "u"))
     with core_input():
-        model = build_model(body.model)
         q, dq = body.state.seed()
     return dynamics_result(model, q, dq, body.u, body.stance_foot)

@@ -7,7 +7,13 @@ from typing import Annotated, Any
 from fastapi import APIRouter, Body, Response
 
 from server.api.errors import core_input, error_responses
-from server.api.schemas.limit_cycle import LimitCycleRequest, LimitCycleResult
+from server.api.schemas.common import compass_only
+from server.api.schemas.limit_cycle import (
+    COMPASS_SEARCH,
+    GENERAL_INSTEAD,
+    LimitCycleRequest,
+    LimitCycleResult,
+)
 from server.services import ServicesDep
 from server.state.results import new_id
 
@@ -22,7 +28,9 @@ EXAMPLES = {
 
 
 def limit_cycle_args(body: LimitCycleRequest, result_id: str) -> tuple[Any, ...]:
-    """The arguments of :func:`server.compute.tasks.walks.run_limit_cycle` from a request."""
+    """The arguments of :func:`server.compute.tasks.walks.run_limit_cycle` from a request;
+    a walker that is not the compass gait is a 422 at ``model`` saying what to use."""
+    compass_only(body.model, COMPASS_SEARCH, GENERAL_INSTEAD)
     with core_input():
         return body.task_args(result_id)
 
@@ -32,7 +40,11 @@ def limit_cycle_args(body: LimitCycleRequest, result_id: str) -> tuple[Any, ...]
              description="gaitcore.find_limit_cycle from a post-impact guess on flat ground "
                          "or a slope: the fixed point (seed and Drake coordinates), period, "
                          "step length, the return map's eigenvalues as [re, im] pairs and "
-                         "stability. Not converging is a result (`status`), not an error.")
+                         "stability. Not converging is a result (`status`), not an error. "
+                         "The search is the compass gait's (its post-impact section): any "
+                         "other walker is a 422 that points to POST /api/gaits/optimize and "
+                         "POST /api/zero-dynamics, whose restricted return map gives a "
+                         "general walker's fixed point and stability.")
 async def limit_cycle(body: Annotated[LimitCycleRequest, Body(openapi_examples=EXAMPLES)],
                       services: ServicesDep) -> Response:
     out = await services.run("limit_cycle", *limit_cycle_args(body, new_id()))

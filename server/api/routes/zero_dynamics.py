@@ -6,10 +6,14 @@ from typing import Annotated, Any
 
 from fastapi import APIRouter, Body, Response
 
-from server.api.errors import core_input, error_responses
-from server.api.schemas.common import build_model
-from server.api.schemas.zero_dynamics import ZeroDynamicsRequest, ZeroDynamicsResult
-from server.services import ServicesDep
+from server.api.errors import error_responses
+from server.api.routes.constraints import model_and_constraints
+from server.api.schemas.zero_dynamics import (
+    WalkerZeroDynamicsResult,
+    ZeroDynamicsRequest,
+    ZeroDynamicsResult,
+)
+from server.services import Services, ServicesDep
 
 router = APIRouter(tags=["zero dynamics"])
 
@@ -27,19 +31,18 @@ EXAMPLES = {
 }
 
 
-def analyse_args(body: ZeroDynamicsRequest) -> tuple[Any, ...]:
-    """The arguments of :func:`server.compute.tasks.walks.run_zero_dynamics` from a request."""
-    with core_input(("body", "constraint")):
-        model = build_model(body.model)
-        constraint = body.constraint.build(model)
-    with core_input(("body", "next_constraint")):
-        after = constraint if body.next_constraint is None else body.next_constraint.build(model)
+async def analyse_args(services: Services, body: ZeroDynamicsRequest) -> tuple[Any, ...]:
+    """The arguments of :func:`server.compute.tasks.constraints.run_zero_dynamics` from a
+    request (:func:`server.api.routes.constraints.model_and_constraints` builds them)."""
+    model, constraint, after = await model_and_constraints(services, body, "constraint",
+                                                           "next_constraint")
+    after = constraint if after is None else after
     limits = {"u_max": body.u_max, "min_normal_force": body.min_normal_force, "mu": body.mu}
     return (model, constraint, after, body.unit_normal(), limits, body.num, body.max_points,
             body.step_time_z0, body.portrait_z0, body.iterate_steps, body.return_map_z)
 
 
-@router.post("/zero-dynamics", response_model=ZeroDynamicsResult,
+@router.post("/zero-dynamics", response_model=ZeroDynamicsResult | WalkerZeroDynamicsResult,
              responses=error_responses(413, 422, 503), summary="Zero dynamics of a constraint",
              description="On `q = Φ(θ)` the walker obeys `α θ̈ + β θ̇² + γ = 0`, so "
                          "`Z = θ̇²` is `Γ Z0 + Ψ` in closed form (docs/theory.md §8). "
@@ -52,8 +55,14 @@ def analyse_args(body: ZeroDynamicsRequest) -> tuple[Any, ...]:
                          "curves and step-to-step iterates for the entry speeds asked; the "
                          "pointwise feasible band of the portrait and the restricted "
                          "return map. A constraint on which α "
-                         "vanishes is a 422 naming θ.")
+                         "vanishes is a 422 naming θ. Any walker's outputs ('outputs', or "
+                         "'initial': the gait optimiser's starting design) on any walker "
+                         "answer WalkerZeroDynamicsResult by gaitcore's hybrid zero dynamics "
+                         "(docs/theory.md §13): the same quantities, one torque per motor "
+                         "(`u_max` bounds every motor; default the walker's own limits), "
+                         "limits named 'torque:<joint>', no pointwise band. The compass "
+                         "gait's kinds need a compass walker (a 422 says so).")
 async def analyse(body: Annotated[ZeroDynamicsRequest, Body(openapi_examples=EXAMPLES)],
                   services: ServicesDep) -> Response:
-    out = await services.compute("zero_dynamics", *analyse_args(body))
+    out = await services.compute("zero_dynamics", *await analyse_args(services, body))
     return Response(out, media_type="application/json")

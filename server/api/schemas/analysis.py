@@ -22,9 +22,10 @@ from gaitcore import (
     SweepResult,
     SweepStatus,
 )
-from server.api.schemas.common import DrakeState, ModelParameters, ModelSpec, Pair, Request, State
+from server.api.schemas.common import DrakeState, ModelParameters, Pair, Request, State
 from server.api.schemas.jobs import TimeLimit
 from server.api.schemas.simulate import StatusName
+from server.api.schemas.walker import WalkerSpec
 
 # Literals of the core's names (pydantic documents each as an inline enum, which the UI
 # reads); mypy cannot evaluate a Literal built at run time, so it checks them as str.
@@ -43,6 +44,29 @@ MAX_AXIS = 101
 #: 0.4 ms a state-step): at most about a minute.
 MAX_BASIN_POINTS = 4096
 MAX_BASIN_STATE_STEPS = 100_000
+
+#: Why each analysis needs the compass gait, and what a general walker uses instead.
+COMPASS_ANALYSES = {
+    "bifurcation": (
+        "the bifurcation diagram (gaitcore.bifurcation_diagram: the passive compass gait "
+        "walked down a range of slopes)",
+        "a general walker has no passive gait there to continue; its gait's stability is "
+        "δ²Γ of its restricted return map (POST /api/gaits/optimize, then POST "
+        "/api/zero-dynamics with that constraint)"),
+    "basin": (
+        "the basin of attraction (gaitcore.basin_of_attraction: post-impact states around "
+        "the compass gait's limit cycle, walked by its batched simulator)",
+        "for a general walker's gait use POST /api/zero-dynamics (its restricted return map "
+        "and step_iterates from several entry speeds) or POST /api/simulate from states "
+        "near it"),
+    "shape_sweep": (
+        "the shape sweep (gaitcore.shape_interval_widths: the two inner coefficients of the "
+        "compass gait's Bézier step q2 = φ(q1))",
+        "for a general walker edit its outputs' coefficients and read the admissible "
+        "interval from POST /api/zero-dynamics (one Bézier per motor)"),
+}
+_COMPASS = ("a compass walker (a preset 'seed', 'goswami', 'heavy_hip' or compass "
+            "parameters); any other is a 422 saying what to use instead")
 
 #: The passive Goswami walker's fixed point on the 0.0525 rad slope (Drake's convention).
 PASSIVE_FIXED_POINT = [-0.21877462, 0.32377462, 1.09286681, 0.37613459]
@@ -102,7 +126,7 @@ class BifurcationRequest(Request):
     """The passive walker walked down each slope in turn, each from the last one's final
     state (gaitcore.bifurcation_diagram)."""
 
-    model: ModelSpec = "goswami"
+    model: WalkerSpec = Field("goswami", description=_COMPASS)
     slopes: SlopeRange = Field(default_factory=lambda: SlopeRange(start=0.06, stop=0.08, num=21),
                                description=f"the slopes in walking order, at most {MAX_SLOPES}")
     start: State = Field(default_factory=_passive_guess,
@@ -137,7 +161,7 @@ class BasinRequest(Request):
     """A limit cycle found from ``guess``, then every post-impact state ``(q1*, q̇1* + a,
     q̇2* + b)`` of the grid walked for ``steps`` (gaitcore.basin_of_attraction)."""
 
-    model: ModelSpec = "goswami"
+    model: WalkerSpec = Field("goswami", description=_COMPASS)
     slope: float = Field(0.0525, gt=-math.pi / 4, lt=math.pi / 4,
                          description="slope angle [rad]; > 0 descends")
     guess: State = Field(default_factory=_passive_guess,
@@ -183,7 +207,7 @@ class ShapeSweepRequest(Request):
     ``c = (step_length, height_change)``, for every pair of shape offsets
     (gaitcore.shape_interval_widths)."""
 
-    model: ModelSpec = "heavy_hip"
+    model: WalkerSpec = Field("heavy_hip", description=_COMPASS)
     offset1: ShapeOffsets = Field(
         default_factory=lambda: ShapeOffsets(start=-0.9, stop=0.3, num=25),
         description=f"offsets of the first inner Bézier coefficient [rad], at most {MAX_AXIS}")

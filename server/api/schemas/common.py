@@ -10,6 +10,7 @@ import numpy as np
 from pydantic import BaseModel, ConfigDict, Discriminator, Field, Tag, model_validator
 
 from gaitcore import CompassGait, from_drake
+from server.api.errors import InputError
 
 
 class Request(BaseModel):
@@ -115,6 +116,44 @@ def build_model(spec: str | ModelParameters) -> CompassGait:
     if isinstance(spec, ModelParameters):
         return spec.build()
     return PRESETS[spec][1]()
+
+
+#: The walker presets that are the compass gait (their requests keep its closed forms).
+COMPASS_PRESETS = frozenset(PRESETS)
+
+
+def compass_of(spec: object) -> CompassGait | None:
+    """The compass gait of a ``model`` spec that is one (a compass preset's name or compass
+    parameters, of ``ModelSpec`` or ``WalkerSpec``); ``None`` for every other walker."""
+    if isinstance(spec, ModelParameters):
+        return spec.build()
+    if isinstance(spec, str) and spec in COMPASS_PRESETS:
+        return PRESETS[spec][1]()
+    return None
+
+
+def spec_name(spec: object) -> str:
+    """How a sentence names the walker of a ``model`` spec, without building it."""
+    if isinstance(spec, str):
+        return repr(spec)
+    name = getattr(spec, "name", None)
+    kind = getattr(spec, "kind", "walker")
+    return repr(name) if name else f"the {kind} walker"
+
+
+def not_compass(spec: object, what: str, instead: str) -> str:
+    """The sentence for a walker that is not the compass gait where ``what`` needs it."""
+    return (f"{what} needs the compass gait (a preset 'seed', 'goswami' or 'heavy_hip', or "
+            f"compass parameters); walker {spec_name(spec)} is not one: {instead}")
+
+
+def compass_only(spec: object, what: str, instead: str) -> CompassGait:
+    """The compass gait of ``spec``; for any other walker an :class:`InputError` (a 422 at
+    ``model``) saying that ``what`` needs the compass gait and to use ``instead``."""
+    model = compass_of(spec)
+    if model is None:
+        raise InputError(not_compass(spec, what, instead), ("body", "model"))
+    return model
 
 
 class SeedState(Request):

@@ -1,9 +1,12 @@
-"""Virtual constraints in requests: Bézier, linear, a step between footholds, a named gait.
+"""Virtual constraints in requests: Bézier, linear, a step between footholds, a named gait
+(the compass gait's ``q2 = φ(q1)``), and any walker's outputs ``y = H₀ q − h_d(θ)``.
 
 Every spec has ``build(model)`` returning a gaitcore constraint (a frozen, picklable
 dataclass), so a route builds it before the work goes to a worker and gaitcore's own
 ``ValueError`` sentences (``theta0 must be < thetaf``, a step beyond the legs' reach)
-become 422s naming the constraint.
+become 422s naming the constraint. :data:`ConstraintSpec` holds the compass gait's kinds;
+:data:`AnyConstraintSpec` adds a general walker's: ``'outputs'`` (one Bézier per motor,
+``gaitcore.VirtualConstraint``) and ``'initial'`` (the gait optimiser's starting design).
 """
 
 from __future__ import annotations
@@ -20,10 +23,14 @@ from gaitcore import (
     CompassGait,
     Constraint,
     LinearConstraint,
+    VirtualConstraint,
+    Walker,
     hzd_gait,
     step_constraint,
 )
-from server.api.schemas.common import ModelSpec, Request
+from gaitcore.vhc.gait_design import constraint_from_design, initial_design
+from server.api.schemas.common import Request
+from server.api.schemas.walker import MAX_LINKS, WalkerSpec
 
 # Literals of the core's names (pydantic documents each as an inline enum, which the UI
 # reads); mypy cannot evaluate a Literal built at run time, so it checks them as str.
@@ -171,12 +178,105 @@ def constraint_dict(c: Constraint) -> dict[str, object]:
             "thetaf": c.thetaf}
 
 
+#: The compass gait's kinds (:data:`ConstraintSpec`).
+COMPASS_KINDS = ("bezier", "linear", "step", "gait")
+
+Entry = Annotated[float, Field(ge=-100.0, le=100.0)]
+Row = Annotated[list[Entry], Field(min_length=2, max_length=MAX_LINKS)]
+OutputCoefficient = Annotated[float, Field(ge=-20.0, le=20.0, description="[rad]")]
+#: Most Bézier degree of a general walker's outputs (the optimiser's own cap is 10).
+MAX_OUTPUT_DEGREE = MAX_COEFFICIENTS - 1
+
+
+class OutputsSpec(Request):
+    """Outputs ``y = H₀ q − h_d(θ)``, phase ``θ = c q``, each ``h_d,i`` a Bézier polynomial
+    of degree ``M ≥ 3`` in ``s = (θ − θ⁺)/(θ⁻ − θ⁺)`` (``gaitcore.VirtualConstraint``,
+    docs/theory.md §13.1): the ``constraint`` of a POST /api/gaits/optimize result, with
+    ``kind: 'outputs'``. One row of ``H₀`` and of ``coefficients`` per motor."""
+
+    kind: Literal["outputs"]
+    H0: Annotated[list[Row], Field(min_length=1, max_length=MAX_LINKS - 1,
+                                   description="(m, n): the outputs, one row per motor [–]")]
+    c: Row = Field(description="(n,): the phase row [–]")
+    theta_plus: Phase = Field(description="phase at the step's start [rad]")
+    theta_minus: Phase = Field(description="phase at the foot strike [rad], > theta_plus")
+    degree: int | None = Field(None, ge=3, le=MAX_OUTPUT_DEGREE,
+                               description="M; null: from the coefficients' rows")
+    coefficients: Annotated[
+        list[Annotated[list[OutputCoefficient], Field(min_length=4,
+                                                      max_length=MAX_COEFFICIENTS)]],
+        Field(min_length=1, max_length=MAX_LINKS - 1,
+              description="(m, M + 1) Bézier coefficients α_{i,k} [rad]")]
+
+    @model_validator(mode="after")
+    def _shape(self) -> OutputsSpec:
+        _check_span(self.theta_plus, self.theta_minus)
+        widths = {len(r) for r in self.coefficients}
+        if len(widths) > 1:
+            raise ValueError("coefficients: every row must have the same length (M + 1)")
+        if self.degree is not None and widths != {self.degree + 1}:
+            raise ValueError(f"coefficients: rows of degree + 1 = {self.degree + 1} numbers "
+                             f"expected, got {widths.pop()}")
+        if {len(r) for r in self.H0} != {len(self.c)}:
+            raise ValueError(f"H0: every row must have n = len(c) = {len(self.c)} numbers")
+        return self
+
+    def build(self, model: CompassGait | Walker) -> VirtualConstraint:
+        return VirtualConstraint(np.array(self.H0), np.array(self.c), self.theta_plus,
+                                 self.theta_minus, np.array(self.coefficients))
+
+
+class InitialOutputsSpec(Request):
+    """An impact-invariant gait with straight-line outputs, the feet ``step_length`` apart
+    at the strike: the gait optimiser's starting design (gaitcore.vhc.gait_design) for the
+    walker, answered as ``'outputs'`` to edit."""
+
+    kind: Literal["initial"]
+    step_length: float = Field(0.3, gt=0.0, le=5.0, description="[m]")
+    degree: int = Field(5, ge=3, le=10, description="Bézier degree M of every output")
+
+    def build(self, model: CompassGait | Walker) -> VirtualConstraint:
+        x, c = initial_design(model, self.step_length, self.degree)
+        return constraint_from_design(model, x, c, self.degree)
+
+
+#: A general walker's kinds.
+WALKER_KINDS = ("outputs", "initial")
+
+AnyConstraintSpec = Annotated[
+    BezierSpec | LinearSpec | StepSpec | GaitSpec | OutputsSpec | InitialOutputsSpec,
+    Field(discriminator="kind",
+          description="the compass gait's q2 = φ(q1): 'bezier', 'linear', 'step' or 'gait'; "
+                      "any walker's outputs: 'outputs' (one Bézier per motor) or 'initial' "
+                      "(the optimiser's starting design)"),
+]
+
+
+def outputs_dict(vc: VirtualConstraint) -> dict[str, Any]:
+    """A built virtual constraint as the 'outputs' spec that rebuilds it."""
+    return {"kind": "outputs", "H0": vc.H0.tolist(), "c": vc.c.tolist(),
+            "theta_plus": vc.theta_plus, "theta_minus": vc.theta_minus,
+            "degree": vc.degree, "coefficients": vc.coefficients.tolist()}
+
+
+def output_names(walker: Walker, vc: VirtualConstraint) -> list[str]:
+    """A label per output: the joint's name where the row picks one actuated joint
+    coordinate (``H₀ = Bᵀ``, the optimiser's outputs), else ``y<i>``."""
+    names = []
+    for i, row in enumerate(vc.H0.tolist()):
+        picks = [j for j, v in enumerate(row) if v != 0.0]
+        j = picks[0] if len(picks) == 1 and row[picks[0]] == 1.0 else None
+        link = walker.links[j] if j is not None and j in walker.actuated else None
+        names.append((link.joint_name or link.name) if link is not None else f"y{i}")
+    return names
+
+
 # -- POST /api/constraints/evaluate ------------------------------------------------------
 class EvaluateRequest(Request):
     """A constraint and the θ grid to sample it on."""
 
-    model: ModelSpec = "goswami"
-    constraint: ConstraintSpec
+    model: WalkerSpec = "goswami"
+    constraint: AnyConstraintSpec
     num: int = Field(201, ge=2, le=MAX_GRID, description="θ samples, evenly spaced")
     theta_start: Phase | None = Field(None, description="default: the constraint's θ0")
     theta_end: Phase | None = Field(None, description="default: the constraint's θf")
@@ -231,3 +331,57 @@ class EvaluateResult(BaseModel):
             ddphi=constraint.ddphi(theta).tolist(),
             swing_foot=list(map(tuple, points["swing_foot"].tolist())),
             hip=list(map(tuple, points["hip"].tolist())), gait=None)
+
+
+class ResolvedOutputs(BaseModel):
+    """The built outputs, as an 'outputs' spec (send it back as is)."""
+
+    kind: Literal["outputs"]
+    H0: list[list[float]]
+    c: list[float]
+    theta_plus: float
+    theta_minus: float
+    degree: int
+    coefficients: list[list[float]] = Field(description="(m, M + 1) [rad]")
+
+
+class OutputCurve(BaseModel):
+    """One desired output ``h_d,i(θ)`` and its derivatives on the grid."""
+
+    name: str = Field(description="the actuated joint it drives, or y<i>")
+    unit: Literal["rad"] = "rad"
+    h: list[float] = Field(description="h_d(θ) [rad]")
+    dh: list[float] = Field(description="h_d'(θ) [–]")
+    ddh: list[float] = Field(description="h_d''(θ) [1/rad]")
+
+
+class WalkerEvaluateResult(BaseModel):
+    """A general walker's outputs ``h_d(θ)`` on the grid, the configuration ``q = Φ(θ)``
+    and the feet it puts where."""
+
+    constraint: ResolvedOutputs
+    walker: str
+    theta: list[float] = Field(description="[rad]")
+    outputs: list[OutputCurve] = Field(description="one per motor, in H0's row order")
+    q: list[list[float]] = Field(description="Φ(θ), one row of n coordinates per θ [rad]")
+    swing_foot: list[Point] = Field(description="world (x, y) of the swing foot relative to "
+                                                "the stance foot [m]")
+    hip: list[Point] = Field(description="world (x, y) of the hip relative to the stance "
+                                         "foot [m]")
+
+    @classmethod
+    def from_core(cls, walker: Walker, vc: VirtualConstraint, theta: np.ndarray,
+                  desired: tuple[np.ndarray, np.ndarray, np.ndarray], q: np.ndarray,
+                  points: np.ndarray) -> WalkerEvaluateResult:
+        """``desired = (h, h', h'')``, each ``(N, m)``; ``points`` the swing foot and the hip
+        in the world, ``(N, 2, 2)``; built without validating it again."""
+        h, dh, ddh = desired
+        spec: dict[str, Any] = outputs_dict(vc)
+        return cls.model_construct(
+            constraint=ResolvedOutputs.model_construct(**spec), walker=walker.name,
+            theta=theta.tolist(),
+            outputs=[OutputCurve.model_construct(name=name, unit="rad", h=h[:, i].tolist(),
+                                                 dh=dh[:, i].tolist(), ddh=ddh[:, i].tolist())
+                     for i, name in enumerate(output_names(walker, vc))],
+            q=q.tolist(), swing_foot=list(map(tuple, points[:, 0].tolist())),
+            hip=list(map(tuple, points[:, 1].tolist())))

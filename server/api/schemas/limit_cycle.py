@@ -10,21 +10,31 @@ from pydantic import BaseModel, Field
 from gaitcore import CompassGait, CycleStatus, LimitCycle, Terrain
 from server.api.schemas.common import (
     ModelParameters,
-    ModelSpec,
     Pair,
     Request,
     State,
-    build_model,
+    compass_of,
     model_out,
+    not_compass,
     pair,
     pairs,
 )
 from server.api.schemas.controller import ControllerSpec, PassiveController
 from server.api.schemas.simulate import GuardRuleSpec
 from server.api.schemas.terrain import PeriodicTerrain, SlopeTerrain
+from server.api.schemas.walker import WalkerSpec
 
 #: Newton iterations one synchronous request may ask for; more run as a job.
 SYNC_MAX_ITERATIONS = 50
+
+#: Why a walker that is not the compass gait has no limit-cycle search, and what to use.
+COMPASS_SEARCH = ("the limit-cycle search (gaitcore.find_limit_cycle: Newton on the "
+                  "compass gait's post-impact section (q1, q̇1, q̇2), passive or under its "
+                  "hip controller)")
+GENERAL_INSTEAD = ("for a general walker's periodic gait use POST /api/gaits/optimize (an "
+                   "impact-invariant gait under its motors), then POST /api/zero-dynamics "
+                   "with that constraint for the fixed point Z*, δ and the stability δ²Γ of "
+                   "its restricted return map, and POST /api/simulate to walk it")
 
 # Literals of the core's names (pydantic documents each as an inline enum, which the UI
 # reads); mypy cannot evaluate a Literal built at run time, so it checks them as str.
@@ -37,7 +47,9 @@ else:
 class LimitCycleRequest(Request):
     """A post-impact guess; ``q2`` of the guess is replaced by the section's value."""
 
-    model: ModelSpec = "goswami"
+    model: WalkerSpec = Field("goswami", description="a compass walker (a preset 'seed', "
+                              "'goswami', 'heavy_hip' or compass parameters); any other is "
+                              "a 422 naming what to use instead")
     guess: State
     terrain: PeriodicTerrain = Field(
         default_factory=lambda: SlopeTerrain(kind="slope", angle=0.0525),
@@ -52,7 +64,9 @@ class LimitCycleRequest(Request):
     def task_args(self, result_id: str) -> tuple[Any, ...]:
         """The arguments of :func:`server.compute.tasks.walks.run_limit_cycle`, the same for
         the HTTP routes and the command line (gaitcore's ValueError for bad input)."""
-        model = build_model(self.model)
+        model = compass_of(self.model)
+        if model is None:
+            raise ValueError(not_compass(self.model, COMPASS_SEARCH, GENERAL_INSTEAD))
         q, dq = self.guess.seed()
         terrain = self.terrain.build()
         controller = self.controller.build(model)

@@ -20,20 +20,27 @@ from gaitcore import (
     AdmissibleInterval,
     Constraint,
     GaitStatus,
+    HybridZeroDynamics,
+    HZDInterval,
     ImpactFactor,
     Limit,
     RestrictedFixedPoint,
     Slope,
     StepPrediction,
+    VirtualConstraint,
     ZeroDynamics,
 )
-from server.api.schemas.common import ModelSpec, Request, Two
+from server.api.schemas.common import Request, Two
 from server.api.schemas.constraint import (
     MAX_GRID,
-    ConstraintSpec,
+    AnyConstraintSpec,
     ResolvedConstraint,
+    ResolvedOutputs,
     constraint_dict,
+    output_names,
+    outputs_dict,
 )
+from server.api.schemas.walker import WalkerSpec
 
 #: Most points of each array in a response (the grid itself may be finer).
 MAX_POINTS = 2001
@@ -48,17 +55,20 @@ EntrySpeed = Annotated[float, Field(ge=0.0, le=1e4, description="Z0 = θ̇0² [r
 class ZeroDynamicsRequest(Request):
     """A constraint on a walker, the ground under the stance foot and the limits."""
 
-    model: ModelSpec = "goswami"
-    constraint: ConstraintSpec
-    next_constraint: ConstraintSpec | None = Field(
+    model: WalkerSpec = "goswami"
+    constraint: AnyConstraintSpec
+    next_constraint: AnyConstraintSpec | None = Field(
         None, description="the constraint after the foot strike, for δ and the fixed point "
-                          "(default: the same one again, a periodic gait)")
+                          "(default: the same one again, a periodic gait); of the same "
+                          "family as constraint (the compass gait's q2 = φ(q1), or outputs)")
     slope: float | None = Field(None, gt=-math.pi / 4, lt=math.pi / 4,
                                 description="terrain slope angle [rad] under the stance foot "
                                             "(positive descends forward); default flat")
     normal: Two[Annotated[float, Field(ge=-1e3, le=1e3)]] | None = Field(
         None, description="or the upward terrain normal (world x forward, y up), any length")
-    u_max: float | None = Field(None, gt=0.0, le=1e5, description="|u| ≤ u_max [N·m]")
+    u_max: float | None = Field(None, gt=0.0, le=1e5,
+                                description="|u| ≤ u_max [N·m], every motor (a general "
+                                            "walker's default: its own joint limits)")
     min_normal_force: float | None = Field(None, ge=-1e6, le=1e6,
                                            description="F_n ≥ this [N] (0: the foot stays down)")
     mu: float | None = Field(None, ge=0.0, le=100.0, description="|F_t| ≤ μ F_n [–]")
@@ -306,3 +316,158 @@ class ZeroDynamicsResult(BaseModel):
                 completed=int(p.completed), message=p.message)
                 for z0, p in zip(a.portrait_z0, a.iterates, strict=True)])
 
+
+
+# -- a general walker's outputs (docs/theory.md §13) ------------------------------------
+class WalkerAdmissible(BaseModel):
+    """Entry speeds ``Z⁺ ∈ (z_lo, z_hi)`` from which the step respects every limit
+    (gaitcore.hzd_admissible_interval)."""
+
+    z_lo: float | None = Field(description="[rad²/s²]; null when no speed is admissible")
+    z_hi: float | None = Field(description="[rad²/s²]; null when nothing bounds it")
+    lower_limit: str = Field(description="what binds below: 'positive_speed', "
+                                         "'torque:<joint>', 'normal_force', 'friction' or "
+                                         "'none'")
+    upper_limit: str = Field(description="what binds above, likewise")
+    theta_lo: float | None = Field(description="θ where the lower limit binds [rad]")
+    theta_hi: float | None = Field(description="θ where the upper limit binds [rad]")
+    feasible: bool
+    message: str
+
+
+class WalkerImpactOut(BaseModel):
+    """The foot strike from the end of ``constraint`` to the start of ``next_constraint``
+    (gaitcore.hzd_impact_factor); velocities in the walker's n coordinates."""
+
+    delta: float = Field(description="δ: θ̇⁺ = δ θ̇⁻")
+    invariance_defect: float = Field(description="|q̇⁺ − δ Φ_next'(θ⁺)| per unit θ̇⁻; 0 "
+                                                 "for an impact-invariant pair")
+    defect: list[float] = Field(description="q̇⁺ − δ Φ_next'(θ⁺) per unit θ̇⁻")
+    post_velocity: list[float] = Field(description="q̇⁺ per unit θ̇⁻")
+    slope_required: float | None = Field(description="the phase rate c q̇⁺ per unit θ̇⁻ "
+                                                     "(what δ is on an invariant pair)")
+    configuration_gap: float = Field(description="|q⁺ − Φ_next(θ⁺)| [rad]; ≈ 0 if the next "
+                                                 "step may follow")
+
+
+class MotorTorque(BaseModel):
+    """One motor's torque on the manifold, ``u = z Z + zero`` at each θ [N·m]."""
+
+    name: str = Field(description="the joint")
+    z: Numbers = Field(description="[N·m per rad²/s²]")
+    zero: Numbers = Field(description="[N·m]")
+
+
+@dataclass(frozen=True, eq=False)
+class WalkerZeroDynamicsAnalysis:
+    """What gaitcore computed for one request on a general walker's outputs, the input of
+    :meth:`WalkerZeroDynamicsResult.from_core` (fields as :class:`ZeroDynamicsAnalysis`)."""
+
+    zd: HybridZeroDynamics
+    after: VirtualConstraint
+    factor: ImpactFactor
+    interval: HZDInterval
+    fixed_point: RestrictedFixedPoint
+    grid: np.ndarray
+    step_time_z0: Sequence[float]
+    step_times: np.ndarray
+    portrait_z0: Sequence[float]
+    portrait: np.ndarray
+    return_map: tuple[np.ndarray, np.ndarray]
+    iterates: Sequence[StepPrediction]
+
+
+def _outputs(c: VirtualConstraint) -> ResolvedOutputs:
+    spec: dict[str, Any] = outputs_dict(c)
+    return ResolvedOutputs.model_construct(**spec)
+
+
+class WalkerZeroDynamicsResult(BaseModel):
+    """A general walker's hybrid zero dynamics ``α θ̈ + β θ̇² + γ = 0`` on ``y = 0``
+    (docs/theory.md §13.2), ``Z(θ) = Γ Z⁺ + Ψ`` and what follows, as
+    :class:`ZeroDynamicsResult` for the compass gait; one torque per motor."""
+
+    walker: str
+    outputs: list[str] = Field(description="each output's name (its joint), H0's row order")
+    constraint: ResolvedOutputs
+    next_constraint: ResolvedOutputs
+    normal: tuple[float, float] = Field(description="unit upward terrain normal used")
+    num: int = Field(description="points of the computation grid")
+    theta: list[float] = Field(description="response grid [rad] (a subset of the full grid, "
+                                           "both ends included)")
+    alpha: Numbers = Field(description="α = B⊥ M Φ' [kg·m²]")
+    beta: Numbers = Field(description="β = B⊥ (M Φ'' + C Φ') [kg·m²]")
+    gamma: Numbers = Field(description="γ = B⊥ G [N·m]")
+    Gamma: Numbers = Field(description="Γ(θ, θ⁺) [–]")
+    Psi: Numbers = Field(description="Ψ(θ, θ⁺) [rad²/s²]")
+    kinetic: Numbers = Field(description="kinetic energy = kinetic · Z [kg·m²]")
+    potential: Numbers = Field(description="V(Φ) [J], stance foot at height 0")
+    torques: list[MotorTorque] = Field(description="one per motor")
+    normal_force_z: Numbers = Field(description="F_n = normal_force_z Z + normal_force_0 [N]")
+    normal_force_0: Numbers
+    tangential_force_z: Numbers = Field(description="F_t (forward along the ground) "
+                                                    "= tangential_force_z Z + "
+                                                    "tangential_force_0 [N]")
+    tangential_force_0: Numbers
+    swing_foot: list[tuple[float, float]] = Field(
+        description="world (x, y) of the swing foot relative to the stance foot [m]")
+    Gamma_f: float | None = Field(description="Γ(θ⁻, θ⁺): the step's gain on Z")
+    Psi_f: float | None = Field(description="Ψ(θ⁻, θ⁺) [rad²/s²]")
+    min_entry_speed: float | None = Field(description="least Z⁺ with Z > 0 on the whole "
+                                                      "step [rad²/s²]")
+    admissible: WalkerAdmissible
+    impact: WalkerImpactOut
+    fixed_point: FixedPointOut
+    step_times: list[StepTime]
+    portrait: list[PortraitCurve]
+    return_map: ReturnMap
+    step_iterates: list[StepIterates] = Field(description="one per portrait_z0")
+
+    @classmethod
+    def from_core(cls, a: WalkerZeroDynamicsAnalysis) -> WalkerZeroDynamicsResult:
+        """The response of one analysis, built without validating it again."""
+        zd, k, iv, fp, factor = a.zd, a.grid, a.interval, a.fixed_point, a.factor
+        fz, f0 = zd.normal_tangent()
+        arrays = {"alpha": zd.alpha, "beta": zd.beta, "gamma": zd.gamma, "Gamma": zd.Gamma,
+                  "Psi": zd.Psi, "kinetic": zd.kinetic, "potential": zd.potential,
+                  "normal_force_z": fz[0], "normal_force_0": f0[0],
+                  "tangential_force_z": fz[1], "tangential_force_0": f0[1]}
+        names = output_names(zd.walker, zd.constraint)
+        joints = [zd.walker.links[i].joint_name or zd.walker.links[i].name
+                  for i in zd.walker.actuated]
+        return cls.model_construct(
+            walker=zd.walker.name, outputs=names, constraint=_outputs(zd.constraint),
+            next_constraint=_outputs(a.after), normal=tuple(zd.normal.tolist()),
+            num=int(zd.theta.size), theta=zd.theta[k].tolist(),
+            **{name: v[k].tolist() for name, v in arrays.items()},
+            torques=[MotorTorque.model_construct(name=name, z=zd.torque_z[k, j].tolist(),
+                                                 zero=zd.torque_0[k, j].tolist())
+                     for j, name in enumerate(joints)],
+            swing_foot=list(map(tuple, zd.swing_foot[k].tolist())),
+            Gamma_f=_finite(zd.Gamma_f), Psi_f=_finite(zd.Psi_f),
+            min_entry_speed=_finite(zd.min_entry_speed),
+            admissible=WalkerAdmissible.model_construct(
+                z_lo=_finite(iv.z_lo), z_hi=_finite(iv.z_hi), lower_limit=iv.lower_limit,
+                upper_limit=iv.upper_limit, theta_lo=_finite(iv.theta_lo),
+                theta_hi=_finite(iv.theta_hi), feasible=bool(iv.feasible),
+                message=iv.message),
+            impact=WalkerImpactOut.model_construct(
+                delta=float(factor.delta), invariance_defect=float(factor.invariance_defect),
+                defect=factor.defect.tolist(), post_velocity=factor.post_velocity.tolist(),
+                slope_required=_finite(factor.slope_required),
+                configuration_gap=float(factor.configuration_gap)),
+            fixed_point=FixedPointOut.model_construct(
+                status=fp.status.value, message=fp.message, z_star=fp.z_star,
+                theta_dot_plus=fp.theta_dot_plus, theta_dot_minus=fp.theta_dot_minus,
+                multiplier=fp.multiplier, period=fp.period),
+            step_times=[StepTime.model_construct(z0=float(z0), T=float(t))
+                        for z0, t in zip(a.step_time_z0, a.step_times, strict=True)],
+            portrait=[PortraitCurve.model_construct(z0=float(z0), Z=a.portrait[i, k].tolist(),
+                                                    completes=bool(np.all(a.portrait[i] > 0.0)))
+                      for i, z0 in enumerate(a.portrait_z0)],
+            return_map=ReturnMap.model_construct(z=a.return_map[0].tolist(),
+                                                 z_next=a.return_map[1].tolist()),
+            step_iterates=[StepIterates.model_construct(
+                z0=float(z0), z_plus=p.z_plus.tolist(), z_minus=p.z_minus.tolist(),
+                completed=int(p.completed), message=p.message)
+                for z0, p in zip(a.portrait_z0, a.iterates, strict=True)])
