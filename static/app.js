@@ -129,6 +129,11 @@ async function main() {
   Object.assign(panels, { walkers, optimize });
   await walkers.init();
   optimize.init();
+  designer.attachWalkers(walkers);
+  optimize.addEventListener("load", (e) => {
+    designer.loadOutputs(e.detail.constraint, walkers.spec());
+    selectTab(store, "design");
+  });
   wireScenario(store, panels);
   store.writeUrl();
   document.body.dataset.ready = "true";

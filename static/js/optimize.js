@@ -91,6 +91,8 @@ export class OptimizePanel extends EventTarget {
     if (!ok) rows.push(["unmet", Object.keys(r.violations).join(", ") || "—"]);
     this.readout.replaceChildren(...rows.flatMap(([k, v]) => [el("dt", { text: k }), el("dd", { text: v, "data-key": k })]));
     this.downloads.replaceChildren(
+      ...(ok && r.constraint ? [el("button", { type: "button", class: "secondary", id: "opt-load", text: "Edit in Design",
+        onclick: () => this.dispatchEvent(new CustomEvent("load", { detail: r })) })] : []),
       el("a", { class: "button secondary", href: api.resultUrl(r.result_id, "json"), download: "", text: "Result (JSON)" }),
       el("a", { class: "button secondary", href: api.resultUrl(r.result_id, "csv"), download: "", text: "Coefficients (CSV)" }));
     this.downloads.hidden = false;
