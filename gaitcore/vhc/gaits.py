@@ -26,9 +26,11 @@ from dataclasses import dataclass
 import numpy as np
 
 from gaitcore.model.compass import CompassGait
+from gaitcore.model.walker import Walker
 from gaitcore.terrain.profiles import Flat, Slope, Terrain
 from gaitcore.vhc.constraints import BezierConstraint, Constraint, step_constraint
 from gaitcore.vhc.controller import ConstraintController
+from gaitcore.vhc.hzd import hybrid_zero_dynamics
 from gaitcore.vhc.impact_factor import (
     GaitStatus,
     ImpactFactor,
@@ -37,6 +39,8 @@ from gaitcore.vhc.impact_factor import (
     impact_factor,
     make_impact_invariant,
 )
+from gaitcore.vhc.invariance import hzd_fixed_point, hzd_impact_factor
+from gaitcore.vhc.outputs import VirtualConstraint
 from gaitcore.vhc.zero_dynamics import ZeroDynamics, zero_dynamics
 
 
@@ -82,8 +86,8 @@ class HZDGait:
         return on_constraint_state(self.model, self.constraint, z0=z0)
 
 
-def on_constraint_state(model: CompassGait, constraint: Constraint,
-                        next_constraint: Constraint | None = None, *,
+def on_constraint_state(model: CompassGait | Walker, constraint: Constraint | VirtualConstraint,
+                        next_constraint: Constraint | VirtualConstraint | None = None, *,
                         z0: float | None = None, num: int = 1001
                         ) -> tuple[np.ndarray, np.ndarray]:
     """The state at the start of ``constraint``: ``q = Φ(θ0)``, ``q̇ = Φ'(θ0) √z0``.
@@ -92,7 +96,14 @@ def on_constraint_state(model: CompassGait, constraint: Constraint,
     ``Z* = δ²Ψ / (1 − δ²Γ)`` of ``constraint`` followed by ``next_constraint`` (default:
     itself; δ of that impact), on a ``num``-point zero-dynamics grid — the post-impact
     speed of the periodic gait, so an impact-invariant constraint starts on its orbit
-    (docs/theory.md §10.3, [WGC07 §6.3]).
+    (docs/theory.md §10.3, §13.3, [WGC07 §6.3]).
+
+    ``constraint`` is a compass gait's ``q2 = φ(q1)`` (a :class:`Constraint`, ``model`` a
+    :class:`CompassGait`, θ0 its first phase), or any walker's outputs (a
+    :class:`VirtualConstraint` of ``model``, a :class:`Walker` or a compass gait taken as
+    its two-link walker; θ0 = θ⁺, and ``Z*`` from :func:`hybrid_zero_dynamics`,
+    :func:`hzd_impact_factor` and :func:`hzd_fixed_point`); ``next_constraint`` is of the
+    same kind.
 
     Raises ValueError naming ``z0`` when it is not a finite number > 0, or when it is
     left out and the constraints have no periodic speed (no fixed point, or one where
@@ -100,8 +111,7 @@ def on_constraint_state(model: CompassGait, constraint: Constraint,
     """
     if z0 is None:
         after = constraint if next_constraint is None else next_constraint
-        fp = fixed_point(zero_dynamics(model, constraint, num=num),
-                         impact_factor(model, constraint, after))
+        fp = _restricted_fixed_point(model, constraint, after, num)
         if fp.status not in (GaitStatus.STABLE, GaitStatus.UNSTABLE):
             raise ValueError(f"z0 is needed: the constraint has no periodic speed to start "
                              f"from ({fp.message})")
@@ -110,7 +120,28 @@ def on_constraint_state(model: CompassGait, constraint: Constraint,
         z = float(z0)
         if not (math.isfinite(z) and z > 0.0):
             raise ValueError(f"z0 must be a finite number > 0 (θ̇0² [rad²/s²]), got {z0!r}")
+    if isinstance(constraint, VirtualConstraint):
+        return constraint.state(constraint.theta_plus, math.sqrt(z))
     return constraint.state(constraint.theta0, math.sqrt(z))
+
+
+def _restricted_fixed_point(model: CompassGait | Walker,
+                            constraint: Constraint | VirtualConstraint,
+                            after: Constraint | VirtualConstraint, num: int
+                            ) -> RestrictedFixedPoint:
+    """``Z*`` of ``constraint`` followed by ``after``: the compass gait's zero dynamics,
+    or any walker's hybrid zero dynamics for a pair of :class:`VirtualConstraint`."""
+    if isinstance(constraint, VirtualConstraint):
+        if not isinstance(after, VirtualConstraint):
+            raise ValueError("next_constraint must be a VirtualConstraint like constraint")
+        return hzd_fixed_point(hybrid_zero_dynamics(model, constraint, num=num),
+                               hzd_impact_factor(model, constraint, after))
+    if not isinstance(model, CompassGait) or isinstance(after, VirtualConstraint):
+        raise ValueError("a compass-gait constraint (q2 = φ(q1)) needs a CompassGait model "
+                         "and a next_constraint of its kind; any walker's outputs are a "
+                         "VirtualConstraint")
+    return fixed_point(zero_dynamics(model, constraint, num=num),
+                       impact_factor(model, constraint, after))
 
 
 def _designed_step(model: CompassGait, terrain: Terrain, step_length: float,

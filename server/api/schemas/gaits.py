@@ -19,6 +19,7 @@ from gaitcore import GaitLimits, OptimalGait
 from gaitcore.vhc.optimize import COSTS
 from server.api.schemas.common import Request
 from server.api.schemas.jobs import TimeLimit
+from server.api.schemas.outputs import ConstraintFields
 from server.api.schemas.walker import WalkerSpec
 
 MAX_ITER = 500
@@ -87,17 +88,9 @@ class OptimizeRequest(Request):
                 "max_iter": self.max_iter}
 
 
-class GaitConstraint(BaseModel):
-    """The gait's virtual constraint ``H₀ q = B(s)`` with phase ``θ = c q``,
-    ``s = (θ − θ⁺)/(θ⁻ − θ⁺)`` (docs/theory.md §13)."""
-
-    H0: list[list[float]] = Field(description="(m, n): the outputs, one row per motor")
-    c: list[float] = Field(description="(n,): the phase row")
-    theta_plus: float = Field(description="phase at the step's start [rad]")
-    theta_minus: float = Field(description="phase at the foot strike [rad]")
-    degree: int
-    coefficients: list[list[float]] = Field(description="(m, degree + 1) Bézier "
-                                                        "coefficients [rad]")
+class GaitConstraint(ConstraintFields):
+    """The gait's virtual constraint (:class:`server.api.schemas.outputs.ConstraintFields`):
+    POST it back as the ``constraint`` of an ``hzd`` controller."""
 
 
 def _number(v: float) -> float | None:

@@ -1,4 +1,15 @@
-"""POST /api/simulate: a hybrid simulation, its steps and its display samples."""
+"""POST /api/simulate: a hybrid simulation of any walker, its steps and its display samples.
+
+The walker is any ``WalkerSpec`` (server.api.schemas.walker). A compass gait (the presets
+``seed``, ``goswami``, ``heavy_hip`` or compass parameters) walks through gaitcore's
+``CompassGait`` closed forms and answers exactly as it always has; the new fields of a
+response (``walker``, ``trajectory.u``, the steps' ``theta_start``/``theta_dot_start``)
+are absent for it, except ``theta_start``/``theta_dot_start`` under an ``hzd``
+controller. Any other walker (``three_link``, ``rabbit``, links, a URDF) walks as a
+``gaitcore.Walker``: its states are lists of its ``n`` coordinates, ``model`` in the
+response is its ``links`` form (enough to draw it), ``walker`` names its joints and motors
+and ``trajectory.u`` holds every motor's torque.
+"""
 
 from __future__ import annotations
 
@@ -10,28 +21,42 @@ from pydantic import BaseModel, Field, model_validator
 from gaitcore import (
     CompassGait,
     GuardRule,
+    HZDController,
     Simulation,
     StepRecord,
     Terrain,
+    Walker,
     WalkStatus,
     resolved_ground_reaction,
     to_drake,
 )
 from gaitcore.hybrid.simulate import MAX_TIME
 from server.api.schemas.common import (
+    PRESETS,
     Coordinate,
     ModelParameters,
-    ModelSpec,
     Pair,
     Request,
-    State,
     build_model,
     model_out,
     pair,
     pairs,
 )
-from server.api.schemas.controller import ControllerSpec, PassiveController
+from server.api.schemas.controller import (
+    CONSTRAINT_KINDS,
+    ControllerSpec,
+    JointPDController,
+    PassiveController,
+)
+from server.api.schemas.state import WalkerState, check_length
 from server.api.schemas.terrain import FlatTerrain, TerrainSpec
+from server.api.schemas.walker import (
+    CompassWalker,
+    LinksWalker,
+    WalkerSpec,
+    build_walker,
+    walker_form,
+)
 
 #: Steps one synchronous request may ask for; more run as a job.
 SYNC_MAX_STEPS = 100
@@ -60,8 +85,9 @@ class GuardRuleSpec(Request):
 
 
 class ConstraintStart(Request):
-    """Start on the VHC controller's first constraint at its θ0: ``q = Φ(θ0)``,
-    ``q̇ = Φ'(θ0) √z0`` — for an impact-invariant (HZD) gait, a start on its orbit."""
+    """Start on the constraint controller's first constraint at its first phase θ0:
+    ``q = Φ(θ0)``, ``q̇ = Φ'(θ0) √z0`` (gaitcore.on_constraint_state) — for an
+    impact-invariant (HZD) gait, a start on its orbit."""
 
     on_constraint: Literal[True]
     z0: float | None = Field(None, gt=0.0, le=1e4,
@@ -69,15 +95,29 @@ class ConstraintStart(Request):
                                          "Z* of the first constraint (then the second)")
 
 
+def is_compass(spec: object) -> bool:
+    """Whether a walker spec is a compass gait's (a compass preset or parameters)."""
+    return isinstance(spec, CompassWalker) or (isinstance(spec, str) and spec in PRESETS)
+
+
+def build_model_of(spec: Any) -> CompassGait | Walker:
+    """A compass spec's ``CompassGait`` (its closed forms), any other's ``Walker``."""
+    if isinstance(spec, CompassWalker):
+        return spec.build()
+    if is_compass(spec):
+        return build_model(spec)
+    return build_walker(spec)
+
+
 class SimulateRequest(Request):
-    """A walk from ``state`` (or ``start``) for up to ``steps`` foot strikes
+    """A walk of any walker from ``state`` (or ``start``) for up to ``steps`` foot strikes
     (gaitcore.hybrid.simulate)."""
 
-    model: ModelSpec = "goswami"
-    state: State | None = Field(None, description="initial state, usually just after an "
-                                                  "impact; give this or start")
+    model: WalkerSpec = "goswami"
+    state: WalkerState | None = Field(None, description="initial state, usually just after "
+                                                        "an impact; give this or start")
     start: ConstraintStart | None = Field(
-        None, description="or start on the first constraint of a 'vhc' controller")
+        None, description="or start on the first constraint of a 'vhc' or 'hzd' controller")
     terrain: TerrainSpec = Field(default_factory=lambda: FlatTerrain(kind="flat"))
     controller: ControllerSpec = Field(default_factory=lambda: PassiveController(kind="passive"))
     steps: int = Field(10, ge=1, le=SYNC_MAX_STEPS,
@@ -104,9 +144,23 @@ class SimulateRequest(Request):
     def _one_start(self) -> SimulateRequest:
         if (self.state is None) == (self.start is None):
             raise ValueError("give exactly one of state and start")
-        if self.start is not None and self.controller.kind != "vhc":
-            raise ValueError("start.on_constraint needs a controller of kind 'vhc' (the "
-                             "constraint to start on)")
+        if self.start is not None and self.controller.kind not in CONSTRAINT_KINDS:
+            raise ValueError("start.on_constraint needs a controller of kind 'vhc' or 'hzd' "
+                             "(the constraint to start on)")
+        return self
+
+    @model_validator(mode="after")
+    def _fits_the_walker(self) -> SimulateRequest:
+        if is_compass(self.model):
+            return self
+        if self.state is not None and self.state.convention == "drake":
+            raise ValueError("state.convention 'drake' (Drake's absolute leg angles) is the "
+                             "compass gait's only: give this walker's own coordinates, "
+                             "{\"convention\": \"seed\", \"q\": [...], \"dq\": [...]}")
+        if self.controller.kind == "vhc":
+            raise ValueError("controller.kind 'vhc' (y = q2 − φ(q1)) is the compass gait's "
+                             "only: use kind 'hzd' with this walker's outputs (the "
+                             "'constraint' of a POST /api/gaits/optimize result)")
         return self
 
     @model_validator(mode="after")
@@ -127,18 +181,24 @@ class SimulateRequest(Request):
         """The arguments of :func:`server.compute.tasks.walks.run_simulation`, the same for
         the HTTP routes and the command line. Raises gaitcore's ValueError for input only
         it can judge (the routes turn it into a 422)."""
-        from server.compute.recipes import OnConstraintStart, VHCFactory
+        from server.compute.recipes import OnConstraintStart
 
-        model = build_model(self.model)
+        model = build_model_of(self.model)
         terrain = self.terrain.build()
-        controller = self.controller.build(model)
+        start: Any
         if self.start is not None:
-            assert isinstance(controller, VHCFactory)  # _one_start checked
-            start: Any = OnConstraintStart(controller.constraint_for(0),
-                                           controller.constraint_for(1), self.start.z0)
+            controller: Any = self.controller.build(model)
+            start = OnConstraintStart(controller.constraint_for(0),
+                                      controller.constraint_for(1), self.start.z0)
         else:
             assert self.state is not None
             start = self.state.seed()
+            n = 2 if isinstance(model, CompassGait) else model.n
+            check_length(start[0], n, self.model if isinstance(self.model, str)
+                         else getattr(model, "name", "compass"))
+            controller = (self.controller.build(model, start[0])
+                          if isinstance(self.controller, JointPDController)
+                          else self.controller.build(model))
         request = self.model_dump(mode="json", exclude_unset=True)
         return model, start, terrain, controller, self.core_options(), request, result_id
 
@@ -147,6 +207,15 @@ class SimulateRequest(Request):
         return dict(steps=self.steps, t_max=self.effective_t_max,
                     stance_foot_x=self.stance_foot_x, rule=self.rule.build(), rtol=self.rtol,
                     atol=self.atol, sample_dt=self.sample_dt)
+
+
+def _absent(value: object) -> bool:
+    """A field the response leaves out (kept off compass walks, byte-identical to before)."""
+    return value is None
+
+
+#: A state of ``n`` numbers (a compass gait's two).
+Vector = list[float]
 
 
 class StepOut(BaseModel):
@@ -161,33 +230,46 @@ class StepOut(BaseModel):
     step_length: float = Field(description="distance between the feet at impact [m]")
     step_dx: float
     step_dy: float
-    q_start: Pair
-    dq_start: Pair
-    q_pre: Pair
-    dq_pre: Pair
-    q_post: Pair
-    dq_post: Pair
+    q_start: Vector = Field(description="the n coordinates at the step's start [rad]")
+    dq_start: Vector = Field(description="[rad/s]")
+    q_pre: Vector = Field(description="just before the foot strike [rad]")
+    dq_pre: Vector
+    q_post: Vector = Field(description="just after it, relabelled [rad]")
+    dq_post: Vector
     impulse: Pair = Field(description="ground impulse on the landing foot, world [N·s]")
     energy_lost: float = Field(description="kinetic energy lost at impact [J]")
+    theta_start: float | None = Field(
+        None, exclude_if=_absent,
+        description="hzd controller only: the phase θ = c q of the step's constraint at the "
+                    "step's start [rad]")
+    theta_dot_start: float | None = Field(
+        None, exclude_if=_absent,
+        description="hzd controller only: its rate θ̇ = c q̇ at the step's start (θ̇⁺ₖ) [rad/s]")
 
     @classmethod
-    def from_core(cls, rec: StepRecord) -> StepOut:
-        states: dict[str, Any] = {name: pair(getattr(rec, name)) for name in (
-            "q_start", "dq_start", "q_pre", "dq_pre", "q_post", "dq_post", "impulse")}
+    def from_core(cls, rec: StepRecord, phase: Any = None) -> StepOut:
+        """The step's record; ``phase`` (the step's ``VirtualConstraint``) adds θ, θ̇."""
+        states: dict[str, Any] = {name: getattr(rec, name).tolist() for name in (
+            "q_start", "dq_start", "q_pre", "dq_pre", "q_post", "dq_post")}
+        if phase is not None:
+            states["theta_start"] = float(phase.phase(rec.q_start))
+            states["theta_dot_start"] = float(phase.phase(rec.dq_start))
         return cls.model_construct(
             index=int(rec.index), t_start=float(rec.t_start), t_impact=float(rec.t_impact),
             duration=float(rec.duration), stance_foot=pair(rec.stance_foot),
             foothold=pair(rec.foothold), step_length=float(rec.step_length),
             step_dx=float(rec.step_dx), step_dy=float(rec.step_dy),
-            **states, energy_lost=float(rec.energy_lost))
+            impulse=pair(rec.impulse), **states, energy_lost=float(rec.energy_lost))
 
 
 class FinalState(BaseModel):
     """Where the run stopped (post-impact after a completed step)."""
 
-    q: Pair
-    dq: Pair
-    drake_state: tuple[float, float, float, float]
+    q: Vector
+    dq: Vector
+    drake_state: tuple[float, float, float, float] | None = Field(
+        description="Drake's [θ_st, θ_sw, θ̇_st, θ̇_sw] of a compass gait; null for any "
+                    "other walker")
     stance_foot: Pair
     t: float
 
@@ -197,9 +279,14 @@ class Trajectory(BaseModel):
 
     t: list[float]
     step: list[int]
-    q: list[Pair]
-    dq: list[Pair]
-    torque: list[float] = Field(description="hip torque [N·m]")
+    q: list[Vector] = Field(description="the n coordinates per sample [rad]")
+    dq: list[Vector] = Field(description="[rad/s]")
+    torque: list[float] = Field(description="the first motor's torque (the compass gait's "
+                                            "hip) [N·m]")
+    u: list[Vector] | None = Field(
+        None, exclude_if=_absent,
+        description="every motor's torque, m numbers per sample in walker.motors' order "
+                    "[N·m]; absent for a compass gait (its one motor is torque)")
     energy: list[float] = Field(description="total mechanical energy [J]")
     stance_foot: list[Pair]
     ground_reaction: list[Pair] | None = Field(
@@ -214,8 +301,25 @@ class Trajectory(BaseModel):
         None, description="|F_t| / F_n, the least friction coefficient that holds the stance "
                           "foot [-]; null where F_n ≤ 0")
     outputs: list[list[float]] | None = Field(
-        None, description="tracking error y = q2 − φ(q1) [rad] of the constraint controller, "
-                          "one row per sample; null for the passive walker")
+        None, description="tracking error of the constraint controller, one row per sample: "
+                          "y = q2 − φ(q1) [rad] ('vhc'), y = H₀ q − h_d(θ), m numbers ('hzd'); "
+                          "null for other controllers")
+
+
+class WalkerLabels(BaseModel):
+    """Names to label a walk's plots by (any walker but the compass gait)."""
+
+    name: str
+    joints: list[str] = Field(description="the n coordinates' joint names, in q's order")
+    motors: list[str] = Field(description="the m motors' joint names, in u's order")
+
+
+def walker_labels(walker: Walker) -> WalkerLabels:
+    """The walker's name and its joints' and motors' names (a link's name where its joint
+    has none)."""
+    names = [k.joint_name or k.name for k in walker.links]
+    return WalkerLabels.model_construct(name=walker.name, joints=names,
+                                        motors=[names[j] for j in walker.actuated])
 
 
 class SimulateResult(BaseModel):
@@ -225,7 +329,11 @@ class SimulateResult(BaseModel):
     status: StatusName
     message: str
     ok: bool = Field(description="status is steps_done")
-    model: ModelParameters
+    model: ModelParameters | LinksWalker = Field(
+        description="a compass gait's parameters; any other walker's 'links' form (what the "
+                    "walk is drawn from; POST it back as model)")
+    walker: WalkerLabels | None = Field(
+        None, exclude_if=_absent, description="absent for a compass gait")
     terrain: dict[str, Any] = Field(description="the terrain as gaitcore's Terrain.to_dict")
     steps: list[StepOut]
     final: FinalState
@@ -235,10 +343,12 @@ class SimulateResult(BaseModel):
                                   "start, terrain, steps): POST it again to reproduce the run")
 
     @classmethod
-    def from_core(cls, sim: Simulation, model: CompassGait, terrain: Terrain, result_id: str,
-                  request: dict[str, Any] | None = None) -> SimulateResult:
+    def from_core(cls, sim: Simulation, model: CompassGait | Walker, terrain: Terrain,
+                  result_id: str, request: dict[str, Any] | None = None,
+                  controller: object = None) -> SimulateResult:
         """A simulation's response, built without validating it again (gaitcore made it;
-        the request was validated at the boundary)."""
+        the request was validated at the boundary). ``controller`` (the one that ran)
+        adds each step's phase under an ``HZDController``."""
         contact: dict[str, Any] = {}
         if sim.ground_reaction is not None:
             r = resolved_ground_reaction(sim, terrain)
@@ -246,17 +356,30 @@ class SimulateResult(BaseModel):
                            tangential_force=r.tangential.tolist(),
                            friction_ratio=[v if math.isfinite(v) else None
                                            for v in r.ratio.tolist()])
+        compass = isinstance(model, CompassGait)
+        phases: list[Any] = [None] * len(sim.steps)
+        if isinstance(controller, HZDController):
+            cs = controller.constraints
+            phases = [cs[min(k, len(cs) - 1)] for k in range(len(sim.steps))]
+        extra: dict[str, Any] = {}
+        if not compass:
+            extra = {"walker": walker_labels(model)}
+        assert sim.torques is not None  # Simulation.__post_init__
         return cls.model_construct(
             request=request, result_id=result_id, status=sim.status.value,
-            message=sim.message, ok=bool(sim.ok), model=model_out(model),
-            terrain=terrain.to_dict(), steps=[StepOut.from_core(r) for r in sim.steps],
+            message=sim.message, ok=bool(sim.ok),
+            model=model_out(model) if compass else walker_form(model), **extra,
+            terrain=terrain.to_dict(),
+            steps=[StepOut.from_core(r, p) for r, p in zip(sim.steps, phases, strict=True)],
             final=FinalState.model_construct(
-                q=pair(sim.q_final), dq=pair(sim.dq_final),
-                drake_state=tuple(to_drake(sim.q_final, sim.dq_final).tolist()),
+                q=sim.q_final.tolist(), dq=sim.dq_final.tolist(),
+                drake_state=(tuple(to_drake(sim.q_final, sim.dq_final).tolist()) if compass
+                             else None),
                 stance_foot=pair(sim.stance_foot_final), t=float(sim.t_final)),
             trajectory=Trajectory.model_construct(
-                t=sim.t.tolist(), step=sim.step.astype(int).tolist(), q=pairs(sim.q),
-                dq=pairs(sim.dq), torque=sim.torque.tolist(), energy=sim.energy.tolist(),
+                t=sim.t.tolist(), step=sim.step.astype(int).tolist(), q=sim.q.tolist(),
+                dq=sim.dq.tolist(), torque=sim.torque.tolist(),
+                u=None if compass else sim.torques.tolist(), energy=sim.energy.tolist(),
                 stance_foot=pairs(sim.stance_foot),
                 ground_reaction=(None if sim.ground_reaction is None
                                  else pairs(sim.ground_reaction)),
