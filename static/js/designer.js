@@ -20,6 +20,8 @@ import { OutputEditors } from "./output_editors.js";
 import { linePlot } from "./plots.js";
 
 const HALF_PI = Math.PI / 2;
+/** The walker presets that are the compass gait (the left panel's walker). */
+const COMPASS_PRESETS = new Set(["seed", "goswami", "heavy_hip"]);
 /** A quintic on the course notes' flat-ground line q2 = −2 q1 (gaitcore's default Bézier). */
 function defaultBezier() {
   const theta0 = HALF_PI - 0.25, thetaf = HALF_PI + 0.25;
@@ -562,6 +564,13 @@ export class Designer extends EventTarget {
     walkers.addEventListener("change", () => {
       label();
       if (this.mode === "walker") this._startWalker();
+    });
+    // A pick the page adopts as its walker (walker.js) is designed for at once.
+    walkers.addEventListener("adopted", () => {
+      const spec = walkers.spec();
+      const compass = typeof spec === "string" ? COMPASS_PRESETS.has(spec) : (spec.kind ?? "compass") === "compass";
+      if (compass && this.mode !== "compass") this.useFamily("compass");
+      else if (!compass && this.mode !== "walker") this.useFamily("walker");
     });
   }
 

@@ -19,7 +19,7 @@ from server.api.schemas.constraint import (
     EvaluateRequest,
     EvaluateResult,
     GaitSpec,
-    OutputsSpec,
+    OutputsConstraint,
     WalkerEvaluateResult,
     gait_info,
 )
@@ -86,8 +86,8 @@ async def model_and_constraints(services: Services, body: Any, *names: str
     walker = as_walker(model)
     outputs: list[Any] = []
     for name, spec in zip(names, specs, strict=True):
-        if not isinstance(spec, OutputsSpec):
-            outputs.append(spec)  # None, or an InitialOutputsSpec the worker solves
+        if not isinstance(spec, OutputsConstraint):
+            outputs.append(spec)  # None, or an InitialOutputsConstraint the worker solves
             continue
         with core_input(("body", name)):
             vc = spec.build(walker)

@@ -9,13 +9,8 @@ from fastapi import APIRouter, Body
 
 from server.api.convert import dynamics_result, walker_dynamics_result
 from server.api.errors import InputError, core_input, error_responses
-from server.api.schemas.common import compass_of
-from server.api.schemas.dynamics import (
-    CoordinatesState,
-    DynamicsRequest,
-    DynamicsResult,
-    WalkerDynamicsResult,
-)
+from server.api.schemas.common import DrakeState, compass_of
+from server.api.schemas.dynamics import DynamicsRequest, DynamicsResult, WalkerDynamicsResult
 from server.api.schemas.walker import build_walker
 
 router = APIRouter(tags=["dynamics"])
@@ -31,7 +26,7 @@ EXAMPLES = {
                        "state": {"convention": "seed", "q": [1.8, -3.6], "dq": [0.5, -1.0]}}},
     "rabbit": {"summary": "RABBIT standing straight, rates and four motor torques",
                "value": {"model": "rabbit", "u": [10.0, -5.0, 5.0, 0.0],
-                         "state": {"convention": "coordinates",
+                         "state": {"convention": "seed",
                                    "q": [1.5708, 0.0, -3.1416, 3.1416, 0.0],
                                    "dq": [0.5, 0.0, 0.0, 0.0, 0.0]}}},
 }
@@ -40,14 +35,14 @@ EXAMPLES = {
 def _general(body: DynamicsRequest) -> WalkerDynamicsResult:
     with core_input(("body", "model")):
         walker = build_walker(body.model)
-    if not isinstance(body.state, CoordinatesState):
-        raise InputError(f"walker {walker.name!r} has {walker.n} coordinates: give the state "
-                         f"as {{convention: 'coordinates', q, dq}} (seed and Drake states "
-                         f"are the compass gait's)", ("body", "state"))
+    if isinstance(body.state, DrakeState):
+        raise InputError(f"Drake's angles are the compass gait's: give walker "
+                         f"{walker.name!r}'s state as its own {walker.n} coordinates "
+                         f"{{convention: 'seed', q, dq}}", ("body", "state", "drake"))
     q, dq = body.state.seed()
     if q.size != walker.n:
-        raise InputError(f"q and dq must have the walker's n = {walker.n} coordinates, got "
-                         f"{q.size}", ("body", "state", "coordinates", "q"))
+        raise InputError(f"state.q must have the walker's n = {walker.n} coordinates, got "
+                         f"{q.size}", ("body", "state", "seed", "q"))
     m = len(walker.actuated)
     u = np.full(m, float(body.u)) if isinstance(body.u, float) else np.array(body.u)
     if u.size != m:
@@ -65,7 +60,7 @@ def _general(body: DynamicsRequest) -> WalkerDynamicsResult:
                          "momentum about the stance foot and the points' world positions. "
                          "Any other walker (RABBIT, the three-link walker, links, a URDF) "
                          "answers WalkerDynamicsResult at a state of its own n coordinates "
-                         "({convention: 'coordinates', q, dq}; docs/theory.md §4.2): M, C, "
+                         "({convention: 'seed', q, dq}; docs/theory.md §4.2): M, C, "
                          "G, h = C q̇ + G, B, q̈ under `u` (one number for every motor or one "
                          "per motor), energies, angular momentum and every named point.")
 def dynamics(body: Annotated[DynamicsRequest, Body(openapi_examples=EXAMPLES)]
@@ -73,9 +68,9 @@ def dynamics(body: Annotated[DynamicsRequest, Body(openapi_examples=EXAMPLES)]
     model = compass_of(body.model)
     if model is None:
         return _general(body)
-    if isinstance(body.state, CoordinatesState) and len(body.state.q) != 2:
-        raise InputError(f"the compass gait has 2 coordinates, got {len(body.state.q)}",
-                         ("body", "state", "coordinates", "q"))
+    if not isinstance(body.state, DrakeState) and len(body.state.q) != 2:
+        raise InputError(f"state.q must have the compass gait's 2 coordinates (q1, q2), got "
+                         f"{len(body.state.q)}", ("body", "state", "seed", "q"))
     if isinstance(body.u, list):
         raise InputError("the compass gait has one motor, the hip: u must be one number",
                          ("body", "u"))

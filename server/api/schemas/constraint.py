@@ -25,12 +25,14 @@ from gaitcore import (
     LinearConstraint,
     VirtualConstraint,
     Walker,
+    as_walker,
     hzd_gait,
     step_constraint,
 )
 from gaitcore.vhc.gait_design import constraint_from_design, initial_design
 from server.api.schemas.common import Request
-from server.api.schemas.walker import MAX_LINKS, WalkerSpec
+from server.api.schemas.outputs import OutputsSpec
+from server.api.schemas.walker import WalkerSpec
 
 # Literals of the core's names (pydantic documents each as an inline enum, which the UI
 # reads); mypy cannot evaluate a Literal built at run time, so it checks them as str.
@@ -181,49 +183,16 @@ def constraint_dict(c: Constraint) -> dict[str, object]:
 #: The compass gait's kinds (:data:`ConstraintSpec`).
 COMPASS_KINDS = ("bezier", "linear", "step", "gait")
 
-Entry = Annotated[float, Field(ge=-100.0, le=100.0)]
-Row = Annotated[list[Entry], Field(min_length=2, max_length=MAX_LINKS)]
-OutputCoefficient = Annotated[float, Field(ge=-20.0, le=20.0, description="[rad]")]
-#: Most Bézier degree of a general walker's outputs (the optimiser's own cap is 10).
-MAX_OUTPUT_DEGREE = MAX_COEFFICIENTS - 1
-
-
-class OutputsSpec(Request):
+class OutputsConstraint(OutputsSpec):
     """Outputs ``y = H₀ q − h_d(θ)``, phase ``θ = c q``, each ``h_d,i`` a Bézier polynomial
     of degree ``M ≥ 3`` in ``s = (θ − θ⁺)/(θ⁻ − θ⁺)`` (``gaitcore.VirtualConstraint``,
-    docs/theory.md §13.1): the ``constraint`` of a POST /api/gaits/optimize result, with
-    ``kind: 'outputs'``. One row of ``H₀`` and of ``coefficients`` per motor."""
+    docs/theory.md §13.1): the ``constraint`` of a POST /api/gaits/optimize result with
+    ``kind: 'outputs'``. One row of ``H0`` and of ``coefficients`` per motor."""
 
     kind: Literal["outputs"]
-    H0: Annotated[list[Row], Field(min_length=1, max_length=MAX_LINKS - 1,
-                                   description="(m, n): the outputs, one row per motor [–]")]
-    c: Row = Field(description="(n,): the phase row [–]")
-    theta_plus: Phase = Field(description="phase at the step's start [rad]")
-    theta_minus: Phase = Field(description="phase at the foot strike [rad], > theta_plus")
-    degree: int | None = Field(None, ge=3, le=MAX_OUTPUT_DEGREE,
-                               description="M; null: from the coefficients' rows")
-    coefficients: Annotated[
-        list[Annotated[list[OutputCoefficient], Field(min_length=4,
-                                                      max_length=MAX_COEFFICIENTS)]],
-        Field(min_length=1, max_length=MAX_LINKS - 1,
-              description="(m, M + 1) Bézier coefficients α_{i,k} [rad]")]
 
-    @model_validator(mode="after")
-    def _shape(self) -> OutputsSpec:
-        _check_span(self.theta_plus, self.theta_minus)
-        widths = {len(r) for r in self.coefficients}
-        if len(widths) > 1:
-            raise ValueError("coefficients: every row must have the same length (M + 1)")
-        if self.degree is not None and widths != {self.degree + 1}:
-            raise ValueError(f"coefficients: rows of degree + 1 = {self.degree + 1} numbers "
-                             f"expected, got {widths.pop()}")
-        if {len(r) for r in self.H0} != {len(self.c)}:
-            raise ValueError(f"H0: every row must have n = len(c) = {len(self.c)} numbers")
-        return self
-
-    def build(self, model: CompassGait | Walker) -> VirtualConstraint:
-        return VirtualConstraint(np.array(self.H0), np.array(self.c), self.theta_plus,
-                                 self.theta_minus, np.array(self.coefficients))
+    def build(self, model: object = None) -> VirtualConstraint:
+        return super().build()
 
 
 class InitialOutputsSpec(Request):
@@ -236,15 +205,16 @@ class InitialOutputsSpec(Request):
     degree: int = Field(5, ge=3, le=10, description="Bézier degree M of every output")
 
     def build(self, model: CompassGait | Walker) -> VirtualConstraint:
-        x, c = initial_design(model, self.step_length, self.degree)
-        return constraint_from_design(model, x, c, self.degree)
+        walker = as_walker(model)
+        x, c = initial_design(walker, self.step_length, self.degree)
+        return constraint_from_design(walker, x, c, self.degree)
 
 
 #: A general walker's kinds.
 WALKER_KINDS = ("outputs", "initial")
 
 AnyConstraintSpec = Annotated[
-    BezierSpec | LinearSpec | StepSpec | GaitSpec | OutputsSpec | InitialOutputsSpec,
+    BezierSpec | LinearSpec | StepSpec | GaitSpec | OutputsConstraint | InitialOutputsSpec,
     Field(discriminator="kind",
           description="the compass gait's q2 = φ(q1): 'bezier', 'linear', 'step' or 'gait'; "
                       "any walker's outputs: 'outputs' (one Bézier per motor) or 'initial' "

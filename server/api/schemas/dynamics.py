@@ -1,74 +1,28 @@
 """POST /api/dynamics: the equations of motion and energies at one state.
 
 The compass gait answers :class:`DynamicsResult` (its seed and Drake coordinates); any
-other walker :class:`WalkerDynamicsResult`, at a state of its n coordinates.
+other walker :class:`WalkerDynamicsResult`, at a state of its own n coordinates
+(``{convention: 'seed', q, dq}``).
 """
 
 from __future__ import annotations
 
-from typing import Annotated, Literal
+from typing import Annotated
 
-import numpy as np
-from pydantic import BaseModel, Discriminator, Field, Tag, model_validator
+from pydantic import BaseModel, Field
 
-from server.api.schemas.common import (
-    Angle,
-    Coordinate,
-    DrakeState,
-    ModelParameters,
-    Pair,
-    Rate,
-    Request,
-    SeedState,
-    Two,
-)
+from server.api.schemas.common import Coordinate, ModelParameters, Pair, Request, Two
+from server.api.schemas.state import WalkerState
 from server.api.schemas.walker import MAX_LINKS, WalkerSpec
 
 Torque = Annotated[float, Field(ge=-1e5, le=1e5, description="[N·m]")]
-
-
-class CoordinatesState(Request):
-    """A state of any walker in its own coordinates (docs/theory.md §4.1): ``q[0]`` the
-    stance link's angle from the ground, the rest joint angles [rad]; ``dq`` their rates."""
-
-    convention: Literal["coordinates"]
-    q: Annotated[list[Angle], Field(min_length=1, max_length=MAX_LINKS,
-                                    description="the n coordinates [rad]")]
-    dq: Annotated[list[Rate], Field(min_length=1, max_length=MAX_LINKS,
-                                    description="their rates [rad/s]")]
-
-    @model_validator(mode="after")
-    def _same_length(self) -> CoordinatesState:
-        if len(self.q) != len(self.dq):
-            raise ValueError(f"q and dq must have the same length, got {len(self.q)} and "
-                             f"{len(self.dq)}")
-        return self
-
-    def seed(self) -> tuple[np.ndarray, np.ndarray]:
-        return np.array(self.q), np.array(self.dq)
-
-
-def _state_tag(value: object) -> str | None:
-    if isinstance(value, dict):
-        return value.get("convention", "seed")
-    return getattr(value, "convention", None)
-
-
-#: The state of a dynamics request: the compass gait's conventions, or any walker's own.
-DynamicsState = Annotated[
-    Annotated[SeedState, Tag("seed")] | Annotated[DrakeState, Tag("drake")]
-    | Annotated[CoordinatesState, Tag("coordinates")],
-    Discriminator(_state_tag),
-    Field(description="the compass gait's (q, dq) or Drake's [θ_st, θ_sw, θ̇_st, θ̇_sw]; or "
-                      "any walker's n coordinates {convention: 'coordinates', q, dq}"),
-]
 
 
 class DynamicsRequest(Request):
     """A walker, a state and the motor torques."""
 
     model: WalkerSpec = "goswami"
-    state: DynamicsState
+    state: WalkerState
     u: Torque | Annotated[list[Torque], Field(min_length=1, max_length=MAX_LINKS - 1)] = Field(
         0.0, description="hip torque [N·m]; a general walker: one number for every motor or "
                          "one per motor")

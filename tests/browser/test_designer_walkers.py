@@ -1,0 +1,88 @@
+"""The designer for a general walker: RABBIT (the Walkers tab's pick) gets one curve editor
+per motor, labelled by joint, and dragging a control point moves the interval and δ the
+page shows to the API's answer for the dragged constraint; the compass designer is back
+with one pick."""
+
+import pytest
+
+from tests.ui_helpers import chromium, open_page, shot, wait_for
+
+if chromium() is None:
+    pytest.skip("Debian chromium is not installed (apt-get install chromium)",
+                allow_module_level=True)
+playwright = pytest.importorskip("playwright.sync_api")
+
+#: Served without the live 3D view (tests/browser/conftest.py).
+VIZ = False
+RABBIT_MOTORS = ["left_knee", "left_hip", "right_hip", "right_knee"]
+
+
+def _answered(page, seq: str | None) -> str:
+    wait_for(lambda: page.get_attribute("#view-design", "data-seq") not in (seq, None)
+             and not page.get_attribute("#view-design", "data-busy")
+             and page.get_attribute("#view-design", "data-state") == "ok", timeout=120,
+             what="the designer's answer")
+    return page.get_attribute("#view-design", "data-seq")
+
+
+def _readout(page) -> dict[str, str]:
+    return {k: page.get_attribute(f"#{k}", "data-value")
+            for k in ("interval-lo", "interval-hi", "impact-delta", "fixed-point")}
+
+
+def test_rabbit_gets_one_editor_per_motor_and_a_drag_moves_the_apis_numbers(browser, server):
+    page, _ = open_page(browser, server)
+    try:
+        page.click("#tab-walkers")
+        page.select_option("#walker-pick", "three_link")
+        page.select_option("#walker-pick", "rabbit")
+        page.wait_for_selector("#walker-panel[data-walker=rabbit]", state="attached")
+        page.click("#tab-design")
+        seq = page.get_attribute("#view-design", "data-seq")
+        page.select_option("#design-family", "walker")
+        seq = _answered(page, seq)
+        editors = page.locator("#output-editors figure.output-editor")
+        assert editors.count() == 4
+        assert [editors.nth(i).get_attribute("data-output") for i in range(4)] == RABBIT_MOTORS
+        assert "left_knee [rad]" in page.text_content("#output-editors")
+        assert page.locator("#outputs-designer .bezier-editor .handle").count() == 4 * 6
+        assert page.is_hidden("#gait-coefficients")  # the compass editor is put away
+        before = _readout(page)
+        assert before["impact-delta"]
+        start = page.evaluate("window.gaitExplorer.panels.designer.outputs.constraint")
+
+        handle = page.locator('#output-editors figure[data-output="left_hip"] '
+                              '.handle[data-index="3"]')
+        handle.scroll_into_view_if_needed()
+        box = handle.bounding_box()
+        x, y = box["x"] + box["width"] / 2, box["y"] + box["height"] / 2
+        page.mouse.move(x, y)
+        page.mouse.down()
+        for k in range(1, 11):
+            page.mouse.move(x, y - 3 * k)
+        page.mouse.up()
+        wait_for(lambda: _readout(page) != before and not page.get_attribute(
+            "#view-design", "data-busy"), timeout=120, what="the dragged curve's numbers")
+        _answered(page, seq)
+        constraint = page.evaluate("window.gaitExplorer.panels.designer.outputs.constraint")
+        # The drag moved left_hip's ϑ3 up, and only it.
+        assert constraint["coefficients"][1][3] > start["coefficients"][1][3]
+        assert [r for i, r in enumerate(constraint["coefficients"]) if i != 1] == [
+            r for i, r in enumerate(start["coefficients"]) if i != 1]
+        status, zd = server.post("/api/zero-dynamics", {"model": "rabbit",
+                                                        "constraint": constraint})
+        assert status == 200
+        after = _readout(page)
+        assert after != before
+        # What is shown is the API's answer for the constraint on screen.
+        assert float(after["impact-delta"]) == pytest.approx(zd["impact"]["delta"], rel=1e-12)
+        if zd["admissible"]["z_lo"] is not None:
+            assert float(after["interval-lo"]) == pytest.approx(zd["admissible"]["z_lo"],
+                                                                rel=1e-12)
+        shot(page, "designer_rabbit_four_outputs_1280.png")
+
+        page.select_option("#design-family", "compass")
+        page.wait_for_selector("#gait-coefficients", state="visible")
+        assert page.is_hidden("#outputs-designer")
+    finally:
+        page.close()
