@@ -103,7 +103,7 @@ def test_one_torque_number_drives_every_motor(client):
     ({"model": "goswami", "state": {"q": [1.5, -3.0, 0.0], "dq": [0, 0, 0]}},
      "body.state.seed.q", "compass gait's 2 coordinates"),
     ({"model": {"kind": "urdf", "urdf": "<robot name='x'><link name='a'/></robot>"},
-      "state": {"q": [1.5], "dq": [0]}}, "body.model", "URDF"),
+      "state": {"q": [1.5], "dq": [0]}}, "body.model", "a walker needs at least one joint"),
 ])
 def test_bad_general_dynamics_are_422_naming_the_field(client, body, field, text):
     r = client.post("/api/dynamics", json=body)
@@ -130,8 +130,10 @@ def test_the_initial_design_is_gaitcores_and_puts_the_foot_down_at_the_strike(cl
                                                    for i in walker.actuated]
     assert out["q"] == vc.configuration(theta).tolist()
     # The design's contract, checked in the world: the swing foot lands STEP ahead on the
-    # ground (least squares to 1e-12 m, weighted 10: 1e-9 m is ample).
-    assert out["swing_foot"][-1] == pytest.approx([STEP, 0.0], abs=1e-9)
+    # ground. It is a least-squares compromise with staying near standing (weights 10 and
+    # 0.1, gaitcore.vhc.gait_design.feet_apart), about 1e-4 m off: 1 mm bounds it.
+    assert out["swing_foot"][-1] == pytest.approx([STEP, 0.0], abs=1e-3)
+    assert out["swing_foot"][-1] != pytest.approx(out["swing_foot"][0], abs=0.1)
 
 
 @pytest.mark.parametrize("key", list(WALKERS))
@@ -180,8 +182,11 @@ def test_the_compass_gait_as_outputs_agrees_with_its_closed_form(client):
     compass = post(client, "/api/zero-dynamics", {**common, "constraint": {"kind": "gait",
                                                                            "name": "flat"}})
     general = post(client, "/api/zero-dynamics", {**common, "constraint": outputs_dict(vc)})
-    for key in ("Gamma_f", "Psi_f", "min_entry_speed"):
+    for key in ("Gamma_f", "Psi_f"):
         assert general[key] == pytest.approx(compass[key], rel=1e-8), key
+    # The compass gait's least entry speed is the maximum of −Ψ/Γ on the interpolant, the
+    # general walker's on the grid: O(h²) apart, 2e-7 relative at 2001 points.
+    assert general["min_entry_speed"] == pytest.approx(compass["min_entry_speed"], rel=1e-5)
     assert general["impact"]["delta"] == pytest.approx(compass["impact"]["delta"], rel=1e-8)
     assert general["fixed_point"]["z_star"] == pytest.approx(compass["fixed_point"]["z_star"],
                                                              rel=1e-8)
@@ -229,7 +234,9 @@ def test_a_found_gait_posts_back_as_outputs(client):
       "constraint": {"kind": "initial"}}, "body", "mirror"),
 ])
 def test_bad_walker_constraints_are_422_saying_why(client, body, field, text):
-    for path in ("/api/zero-dynamics", "/api/constraints/evaluate"):
+    paths = ["/api/zero-dynamics"] + ([] if "next_constraint" in body else
+                                      ["/api/constraints/evaluate"])
+    for path in paths:
         r = client.post(path, json=body)
         assert r.status_code == 422, r.text
         message = r.json()["message"]

@@ -89,14 +89,14 @@ async def model_and_constraints(services: Services, body: Any, *names: str
         if not isinstance(spec, OutputsConstraint):
             outputs.append(spec)  # None, or an InitialOutputsConstraint the worker solves
             continue
-        with core_input(("body", name)):
-            vc = spec.build(walker)
-        if vc.n != walker.n or vc.m != len(walker.actuated):
-            raise InputError(f"the outputs have {vc.m} rows on {vc.n} coordinates; walker "
+        m, n = len(spec.H0), len(spec.c)
+        if n != walker.n or m != len(walker.actuated):
+            raise InputError(f"the outputs have {m} rows on {n} coordinates; walker "
                              f"{walker.name!r} has {len(walker.actuated)} motors on "
                              f"{walker.n} coordinates (H0 must be {len(walker.actuated)} × "
                              f"{walker.n})", ("body", name, "outputs", "H0"))
-        outputs.append(vc)
+        with core_input(("body", name)):
+            outputs.append(spec.build(walker))
     return (walker, *outputs)
 
 
