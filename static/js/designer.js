@@ -557,7 +557,7 @@ export class Designer extends EventTarget {
     this.f.family.input.append(option);
     const label = () => {
       const d = walkers.description;
-      option.textContent = d ? `${d.preset || d.name} (the Walkers tab's walker)` : "the Walkers tab's walker";
+      option.textContent = d ? `${d.preset || d.name} (Walkers tab)` : "the Walkers tab's walker";
       option.disabled = !d || !d.actuated.length || !d.can_walk;
     };
     label();

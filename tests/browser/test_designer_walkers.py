@@ -5,7 +5,7 @@ with one pick."""
 
 import pytest
 
-from tests.ui_helpers import chromium, open_page, shot, wait_for
+from tests.ui_helpers import ARTIFACTS, chromium, open_page, wait_for
 
 if chromium() is None:
     pytest.skip("Debian chromium is not installed (apt-get install chromium)",
@@ -79,7 +79,9 @@ def test_rabbit_gets_one_editor_per_motor_and_a_drag_moves_the_apis_numbers(brow
         if zd["admissible"]["z_lo"] is not None:
             assert float(after["interval-lo"]) == pytest.approx(zd["admissible"]["z_lo"],
                                                                 rel=1e-12)
-        shot(page, "designer_rabbit_four_outputs_1280.png")
+        ARTIFACTS.mkdir(exist_ok=True)
+        page.screenshot(path=str(ARTIFACTS / "designer_rabbit_four_outputs_1280.png"),
+                        full_page=True)
 
         page.select_option("#design-family", "compass")
         page.wait_for_selector("#gait-coefficients", state="visible")
