@@ -270,3 +270,12 @@ def test_compass_parameters_as_a_walker_spec_keep_the_compass_answer(client):
     without = post(client, "/api/dynamics", {"model": params,
                                              "state": {"q": [1.8, -3.6], "dq": [0.5, -1.0]}})
     assert with_kind == without and with_kind["model"] == params
+
+
+@pytest.mark.parametrize("path", ["/api/limit-cycle", "/api/jobs/limit-cycle"])
+def test_the_compass_search_takes_only_the_compass_controllers(client, path):
+    """The search runs the compass gait's hip: passive or 'vhc' (a 'joint_pd' controller
+    without a target once reached an assertion, a 500)."""
+    r = client.post(path, json={"guess": GUESS, "controller": {"kind": "joint_pd"}})
+    assert r.status_code == 422, r.text
+    assert "body.controller" in r.json()["message"]

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING, Any, Literal
+from typing import TYPE_CHECKING, Annotated, Any, Literal
 
 import numpy as np
 from pydantic import BaseModel, Field
@@ -19,7 +19,7 @@ from server.api.schemas.common import (
     pair,
     pairs,
 )
-from server.api.schemas.controller import ControllerSpec, PassiveController
+from server.api.schemas.controller import PassiveController, VHCController
 from server.api.schemas.simulate import GuardRuleSpec
 from server.api.schemas.terrain import PeriodicTerrain, SlopeTerrain
 from server.api.schemas.walker import WalkerSpec
@@ -44,6 +44,10 @@ else:
     CycleStatusName = Literal[tuple(s.value for s in CycleStatus)]
 
 
+#: The controllers of the compass gait's search: passive, or its hip's VHC.
+CycleController = Annotated[PassiveController | VHCController, Field(discriminator="kind")]
+
+
 class LimitCycleRequest(Request):
     """A post-impact guess; ``q2`` of the guess is replaced by the section's value."""
 
@@ -54,7 +58,9 @@ class LimitCycleRequest(Request):
     terrain: PeriodicTerrain = Field(
         default_factory=lambda: SlopeTerrain(kind="slope", angle=0.0525),
         description="flat or a constant slope (default: the 0.0525 rad slope)")
-    controller: ControllerSpec = Field(default_factory=lambda: PassiveController(kind="passive"))
+    controller: CycleController = Field(
+        default_factory=lambda: PassiveController(kind="passive"),
+        description="'passive' or 'vhc' (the compass gait's hip controller)")
     tol: float = Field(1e-10, ge=1e-13, le=1e-2, description="on |P(z) − z|")
     max_iterations: int = Field(30, ge=1, le=SYNC_MAX_ITERATIONS)
     rule: GuardRuleSpec = Field(default_factory=GuardRuleSpec)
