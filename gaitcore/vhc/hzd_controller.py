@@ -51,8 +51,9 @@ class HZDController:
         m = len(walker.actuated)
         if any(c.n != walker.n or c.m != m for c in constraints):
             raise ValueError(f"constraints must have {m} outputs on {walker.n} coordinates")
-        limits = walker.torque_limits if u_max is None else np.broadcast_to(
-            np.asarray(u_max, dtype=float), (m,)).copy()
+        limits = walker.torque_limits if u_max is None else np.array(u_max, dtype=float)
+        if limits.ndim == 0 or limits.shape == (1,):
+            limits = np.full(m, float(limits.reshape(-1)[0]))
         if limits.shape != (m,) or np.any(~(limits > 0.0)):
             raise ValueError(f"u_max must be > 0 (one number or {m}), got {u_max!r}")
         self.walker, self.constraints = walker, constraints

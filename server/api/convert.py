@@ -15,11 +15,17 @@ swing_foot_y [m], θ_st [rad], θ_sw [rad], θ̇_st [rad/s], θ̇_sw [rad/s]`` �
 ``q1`` (stance leg from the ground) and ``q2`` (swing leg relative to the stance leg),
 then Drake's angles from the vertical (``gaitcore.to_drake``: θ_st = q1 − π/2,
 θ_sw = q1 + q2 + π/2 wrapped into [−π, π), θ̇_st = q̇1, θ̇_sw = q̇1 + q̇2; docs/theory.md).
+A walker other than the compass gait has its own columns (:func:`walker_columns`), named
+after its joints and motors: ``t [s], step, q_<joint> [rad] …, dq_<joint> [rad/s] …,
+u_<motor> [N·m] …, energy [J], stance_foot_x [m], stance_foot_y [m], hip_x [m], hip_y [m],
+swing_foot_x [m], swing_foot_y [m]`` (``n`` joints in ``q``'s order, ``m`` motors in
+``u``'s; no Drake angles, which are the compass gait's).
 Other tables keep their plain column names.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import io
 from collections.abc import Sequence
 from dataclasses import dataclass, field
@@ -27,7 +33,7 @@ from typing import Any
 
 import numpy as np
 
-from gaitcore import CompassGait, LimitCycle, Simulation, Terrain, to_drake
+from gaitcore import CompassGait, LimitCycle, Link, Simulation, Terrain, Walker, to_drake
 from server.api.schemas.dynamics import DynamicsResult
 from server.api.schemas.limit_cycle import LimitCycleResult
 from server.api.schemas.simulate import SimulateResult
@@ -38,9 +44,10 @@ from server.api.schemas.terrain_result import TerrainResult
 class WalkContext:
     """What the 3D view needs besides a walk's samples (which are the table's columns,
     or ``samples`` — a :data:`TRAJECTORY_COLUMNS` table — when the result's own table is
-    something else, as a limit cycle's eigenvalues are)."""
+    something else, as a limit cycle's eigenvalues are). ``model`` is a compass gait or
+    any other walker (its samples then in :func:`walker_columns`)."""
 
-    model: CompassGait
+    model: CompassGait | Walker
     terrain: Terrain
     footholds: np.ndarray | None = None
     samples: np.ndarray | None = None
@@ -51,8 +58,8 @@ class Output:
     """A stored result: its JSON body, a table for CSV, and a summary for job status.
 
     ``walk`` is set for results the 3D view can show: their table has the columns
-    ``t, step, q1, q2, dq1, dq2, energy, stance_foot_x, stance_foot_y``
-    (:mod:`server.viz.viewer`).
+    ``t, step, q1, q2, dq1, dq2, energy, stance_foot_x, stance_foot_y``, or a walker's
+    :func:`walker_columns` (:func:`walk_columns` finds them; :mod:`server.viz.viewer`).
     """
 
     kind: str
@@ -74,9 +81,11 @@ class Output:
 def csv_header(columns: tuple[str, ...] | list[str]) -> list[str]:
     """The CSV header of a table: a walk's samples with units (module docstring)."""
     columns = list(columns)
-    if tuple(columns[:len(TRAJECTORY_COLUMNS)]) != TRAJECTORY_COLUMNS:
-        return columns
-    return [TRAJECTORY_HEADERS.get(c, c) for c in columns]
+    if tuple(columns[:len(TRAJECTORY_COLUMNS)]) == TRAJECTORY_COLUMNS:
+        return [TRAJECTORY_HEADERS.get(c, c) for c in columns]
+    if _is_walker_walk(columns):
+        return [_walker_header(c) for c in columns]
+    return columns
 
 
 def csv_text(columns: tuple[str, ...] | list[str], table: np.ndarray) -> str:
@@ -135,20 +144,109 @@ TRAJECTORY_HEADERS = {
     "dtheta_sw": "θ̇_sw [rad/s]"}
 
 
-def simulation_output(sim: Simulation, model: CompassGait, terrain: Terrain,
-                      result_id: str, request: dict[str, Any] | None = None) -> Output:
+#: Prefixes of a walker walk's per-joint and per-motor columns, and their units.
+WALKER_PREFIXES = {"q_": "rad", "dq_": "rad/s", "u_": "N·m"}
+#: The columns of a walker's walk after its joints and motors.
+WALKER_TAIL = ("energy", "stance_foot_x", "stance_foot_y", "hip_x", "hip_y",
+               "swing_foot_x", "swing_foot_y")
+
+
+def _unique(names: list[str]) -> list[str]:
+    """Names made unique by their index where two coincide."""
+    return [v if names.count(v) == 1 else f"{v}_{i}" for i, v in enumerate(names)]
+
+
+def walker_columns(walker: Walker) -> tuple[str, ...]:
+    """The sample columns of a walker's walk (module docstring): its joints' names (a
+    link's name where the joint has none), then its motors'."""
+    joints = _unique([k.joint_name or k.name for k in walker.links])
+    motors = [joints[j] for j in walker.actuated]
+    return ("t", "step", *(f"q_{j}" for j in joints), *(f"dq_{j}" for j in joints),
+            *(f"u_{j}" for j in motors), *WALKER_TAIL)
+
+
+def _is_walker_walk(columns: Sequence[str]) -> bool:
+    return (tuple(columns[:2]) == ("t", "step") and len(columns) > 2
+            and columns[2].startswith("q_")
+            and tuple(columns[-len(WALKER_TAIL):]) == WALKER_TAIL)
+
+
+def _walker_header(column: str) -> str:
+    for prefix, unit in WALKER_PREFIXES.items():
+        if column.startswith(prefix):
+            return f"{column} [{unit}]"
+    return TRAJECTORY_HEADERS.get(column, column)
+
+
+def walk_columns(columns: Sequence[str]) -> dict[str, list[int]] | None:
+    """Where a walk table's samples are: ``t, step, q, dq, energy, stance_foot`` → column
+    indices, for the compass gait's :data:`TRAJECTORY_COLUMNS` and a walker's
+    :func:`walker_columns` alike; None for another table."""
+    col = {name: i for i, name in enumerate(columns)}
+    if _is_walker_walk(columns):
+        q = [i for i, c in enumerate(columns) if c.startswith("q_")]
+        dq = [i for i, c in enumerate(columns) if c.startswith("dq_")]
+    elif {"q1", "q2", "dq1", "dq2"} <= col.keys():
+        q, dq = [col["q1"], col["q2"]], [col["dq1"], col["dq2"]]
+    else:
+        return None
+    return {"t": [col["t"]], "step": [col["step"]], "q": q, "dq": dq,
+            "energy": [col["energy"]],
+            "stance_foot": [col["stance_foot_x"], col["stance_foot_y"]]}
+
+
+def model_record(model: CompassGait | Walker) -> dict[str, Any]:
+    """A walk's model as JSON values: a compass gait's parameters (``to_dict``, as stored
+    before any other walker could walk), or ``{"walker": …}`` with every field of the
+    walker and its links (:func:`model_from_record` reads either)."""
+    if isinstance(model, CompassGait):
+        return model.to_dict()
+    return {"walker": {
+        "name": model.name, "gravity": model.gravity,
+        "links": [dataclasses.asdict(k) for k in model.links],
+        "points": {k: list(v) for k, v in model.points.items() if k != "stance_foot"},
+        "mirror": None if model.mirror is None else list(model.mirror),
+        "mirror_offset": None if model.mirror_offset is None else list(model.mirror_offset)}}
+
+
+def model_from_record(record: dict[str, Any]) -> CompassGait | Walker:
+    """The model of :func:`model_record` (the same numbers: the same walker)."""
+    w = record.get("walker")
+    if w is None:
+        return CompassGait(**record)
+    links = tuple(Link(**{**k, "com": tuple(k["com"]), "joint": tuple(k["joint"])})
+                  for k in w["links"])
+    return Walker(w["name"], links, {k: (int(v[0]), float(v[1]), float(v[2]))
+                                     for k, v in w["points"].items()},
+                  gravity=w["gravity"],
+                  mirror=None if w["mirror"] is None else tuple(w["mirror"]),
+                  mirror_offset=None if w["mirror_offset"] is None
+                  else tuple(w["mirror_offset"]))
+
+
+def simulation_output(sim: Simulation, model: CompassGait | Walker, terrain: Terrain,
+                      result_id: str, request: dict[str, Any] | None = None,
+                      controller: object = None) -> Output:
     """A simulation's result; ``request`` (the request body that asked for it) is kept in
-    it so that a downloaded result reproduces the run."""
-    body = SimulateResult.from_core(sim, model, terrain, result_id, request)
-    return Output("simulation", body.__pydantic_serializer__.to_json(body), TRAJECTORY_COLUMNS,
+    it so that a downloaded result reproduces the run; ``controller`` is the one that
+    ran (an ``HZDController`` adds each step's phase)."""
+    body = SimulateResult.from_core(sim, model, terrain, result_id, request, controller)
+    columns = (TRAJECTORY_COLUMNS if isinstance(model, CompassGait)
+               else walker_columns(model))
+    return Output("simulation", body.__pydantic_serializer__.to_json(body), columns,
                   trajectory_table(sim, model), {"status": sim.status.value,
                                                  "message": sim.message,
                                                  "steps": len(sim.steps)},
                   WalkContext(model, terrain))
 
 
-def trajectory_table(sim: Simulation, model: CompassGait) -> np.ndarray:
-    """A simulation's samples as a :data:`TRAJECTORY_COLUMNS` table."""
+def trajectory_table(sim: Simulation, model: CompassGait | Walker) -> np.ndarray:
+    """A simulation's samples as a :data:`TRAJECTORY_COLUMNS` table (a compass gait) or a
+    :func:`walker_columns` one (any other walker)."""
+    if isinstance(model, Walker):
+        pts = model.points_world(sim.q, ("hip", "swing_foot"), sim.stance_foot)
+        return np.column_stack([sim.t, sim.step, sim.q, sim.dq, sim.torques, sim.energy,
+                                sim.stance_foot, pts[:, 0, :], pts[:, 1, :]])
     pts = model.points(sim.q, sim.stance_foot)
     return np.column_stack([sim.t, sim.step, sim.q, sim.dq, sim.torque, sim.energy,
                             sim.stance_foot, pts["hip"], pts["swing_foot"],

@@ -15,9 +15,8 @@ import json
 import sys
 from typing import Any
 
-from gaitcore import WalkStatus
+from gaitcore import WALKERS, WalkStatus
 from server.api.convert import Output
-from server.api.schemas.common import PRESETS
 from server.cli import scenario as sc
 from server.cli.output import (
     FORMATS,
@@ -37,33 +36,40 @@ def add_walk_arguments(parser: argparse.ArgumentParser, *, guess: bool = False) 
     g.add_argument("--scenario", metavar="FILE", help="JSON scenario file: the body of "
                    "POST /api/simulate (or /api/limit-cycle), as the browser exports it "
                    "(`python -m pydoc server.cli.scenario`; examples/scenarios/*.json)")
-    g.add_argument("--model", metavar="NAME", help=f"walker preset: {', '.join(PRESETS)} "
-                   "(default: goswami; parameters only in the file)")
+    g.add_argument("--model", metavar="NAME", help=f"walker preset: {', '.join(WALKERS)} "
+                   "(default: goswami; compass parameters, links or a URDF only in the "
+                   "file)")
     g.add_argument("--terrain", metavar="JSON", type=_json_object,
                    help='terrain as JSON, e.g. \'{"kind": "slope", "angle": 0.0525}\' or '
                         '\'{"generator": "stairs", "step_height": 0.02}\' (default: flat)')
     g.add_argument("--slope", metavar="RAD", type=float,
                    help="shorthand for a constant slope of this angle [rad], positive "
                         "descending")
-    g.add_argument("--q", nargs=2, type=float, metavar=("Q1", "Q2"),
-                   help=f"{what}, seed coordinates: stance angle from the ground, swing "
-                        "angle relative to the stance leg [rad] (with --dq)")
-    g.add_argument("--dq", nargs=2, type=float, metavar=("DQ1", "DQ2"),
-                   help="their rates [rad/s] (with --q)")
+    g.add_argument("--q", nargs="+", type=float, metavar="Q",
+                   help=f"{what}: the walker's n coordinates [rad] (with --dq); the "
+                        "compass gait's are the seed's stance angle from the ground and "
+                        "swing angle relative to the stance leg")
+    g.add_argument("--dq", nargs="+", type=float, metavar="DQ",
+                   help="their n rates [rad/s] (with --q)")
     g.add_argument("--drake", nargs=4, type=float, metavar="X",
-                   help=f"{what} as Drake's [θ_st, θ_sw, θ̇_st, θ̇_sw] [rad, rad/s]")
+                   help=f"{what} as Drake's [θ_st, θ_sw, θ̇_st, θ̇_sw] [rad, rad/s] (a "
+                        "compass gait's only)")
     g.add_argument("--on-constraint", action="store_true",
                    help="start on the controller's constraint at its θ0 (needs a vhc "
-                        "controller, e.g. --gait)")
+                        "or hzd controller, e.g. --gait)")
     g.add_argument("--z0", type=float, metavar="RAD2/S2",
                    help="with --on-constraint: the entry speed θ̇0² [rad²/s²] (default: "
                         "the constraint's periodic speed Z*)")
     g.add_argument("--gait", metavar="NAME",
                    help="a vhc controller holding the named HZD gait's constraint (flat, "
                         "slope); designed for the goswami walker")
-    g.add_argument("--kp", type=float, metavar="1/S2", help="vhc gain on y = q2 − φ(q1) [1/s²]")
-    g.add_argument("--kd", type=float, metavar="1/S", help="vhc gain on ẏ [1/s]")
-    g.add_argument("--u-max", type=float, metavar="NM", help="vhc torque limit [N·m]")
+    g.add_argument("--kp", type=float, metavar="GAIN",
+                   help="the scenario's controller's kp: vhc or hzd gain on y [1/s²], "
+                        "joint_pd [N·m/rad], every motor")
+    g.add_argument("--kd", type=float, metavar="GAIN",
+                   help="its kd: on ẏ [1/s] (vhc, hzd), [N·m·s/rad] (joint_pd)")
+    g.add_argument("--u-max", type=float, metavar="NM", help="its torque limit [N·m], "
+                                                             "every motor")
     g.add_argument("--steps", type=int, metavar="N", help="foot strikes to walk, 1–10000 "
                    "(default 10; limit-cycle: ignored)")
     g.add_argument("--t-max", type=float, metavar="S",
@@ -143,6 +149,10 @@ def _state_flags(raw: dict[str, Any], args: argparse.Namespace, key: str) -> Non
         raw["start"] = {**raw["start"], "z0": args.z0}
 
 
+#: The controller kinds --kp, --kd and --u-max set the gains of.
+GAIN_KINDS = ("vhc", "hzd", "joint_pd")
+
+
 def _controller_flags(raw: dict[str, Any], args: argparse.Namespace) -> None:
     if args.gait is not None:
         ctrl = raw.get("controller")
@@ -153,9 +163,10 @@ def _controller_flags(raw: dict[str, Any], args: argparse.Namespace) -> None:
     gains = {k: getattr(args, k) for k in ("kp", "kd", "u_max") if getattr(args, k) is not None}
     if gains:
         ctrl = raw.get("controller")
-        if not (isinstance(ctrl, dict) and ctrl.get("kind") == "vhc"):
-            raise sc.ScenarioError(f"--{next(iter(gains)).replace('_', '-')}: only with a vhc "
-                                   "controller (in the scenario or --gait)")
+        if not (isinstance(ctrl, dict) and ctrl.get("kind") in GAIN_KINDS):
+            raise sc.ScenarioError(f"--{next(iter(gains)).replace('_', '-')}: only with a "
+                                   "vhc, hzd or joint_pd controller (in the scenario or "
+                                   "--gait)")
         raw["controller"] = {**ctrl, **gains}
 
 

@@ -29,8 +29,16 @@ import numpy as np
 from sqlalchemy import delete, func, insert, select, update
 from sqlalchemy.engine import Engine
 
-from gaitcore import CompassGait, Terrain, terrain_from_dict
-from server.api.convert import TRAJECTORY_COLUMNS, Output, WalkContext, csv_text
+from gaitcore import CompassGait, Terrain, Walker, terrain_from_dict
+from server.api.convert import (
+    TRAJECTORY_COLUMNS,
+    Output,
+    WalkContext,
+    csv_text,
+    model_from_record,
+    model_record,
+    walk_columns,
+)
 from server.state import files
 from server.state.db import results
 
@@ -39,15 +47,8 @@ from server.state.db import results
 SUFFIXES = (".json", ".npz", ".csv", ".viser", ".html")
 
 
-#: The 3D view's arrays of a walk and the table columns each is taken from.
-WALK_ARRAYS: dict[str, tuple[str, ...]] = {
-    "t": ("t",),
-    "step": ("step",),
-    "q": ("q1", "q2"),
-    "dq": ("dq1", "dq2"),
-    "energy": ("energy",),
-    "stance_foot": ("stance_foot_x", "stance_foot_y"),
-}
+#: The 3D view's arrays of a walk (their columns: :func:`server.api.convert.walk_columns`).
+WALK_ARRAYS = ("t", "step", "q", "dq", "energy", "stance_foot")
 
 
 def new_id() -> str:
@@ -83,7 +84,7 @@ class StoredWalk:
 
     simulation: Samples
     terrain: Terrain
-    model: CompassGait
+    model: CompassGait | Walker
     footholds: np.ndarray | None
 
 
@@ -101,18 +102,20 @@ def walk_arrays(output: Output) -> dict[str, np.ndarray]:
 
 
 def _arrays_of_table(table: np.ndarray, columns: tuple[str, ...]) -> dict[str, np.ndarray]:
-    col = {name: i for i, name in enumerate(columns)}
+    where = walk_columns(columns)
+    if where is None:
+        raise KeyError(f"not a walk's table: columns {columns[:4]}")
     table = table.reshape(-1, len(columns))
     return {
-        name: (table[:, col[names[0]]] if len(names) == 1 else table[:, [col[n] for n in names]])
-        for name, names in WALK_ARRAYS.items()
+        name: (table[:, idx[0]] if name in ("t", "step", "energy") else table[:, idx])
+        for name, idx in where.items()
     }
 
 
 def _walk(
     arrays: dict[str, np.ndarray],
     summary: dict[str, Any],
-    model: CompassGait,
+    model: CompassGait | Walker,
     terrain: Terrain,
     footholds: np.ndarray | None,
 ) -> StoredWalk:
@@ -138,7 +141,7 @@ def _walk_row(walk: WalkContext | None) -> dict[str, Any] | None:
     if walk is None:
         return None
     return {
-        "model": walk.model.to_dict(),
+        "model": model_record(walk.model),
         "terrain": walk.terrain.to_dict(),
         "footholds": walk.footholds is not None,
         "samples": walk.samples is not None,
@@ -250,7 +253,7 @@ class ResultStore:
         if row["walk"] is not None:
             w = row["walk"]
             walk = WalkContext(
-                CompassGait(**w["model"]),
+                model_from_record(w["model"]),
                 terrain_from_dict(w["terrain"]),
                 arrays.get("footholds"),
                 arrays.get("samples"),
@@ -286,7 +289,7 @@ class ResultStore:
         return _walk(
             arrays,
             dict(row["summary"]),
-            CompassGait(**w["model"]),
+            model_from_record(w["model"]),
             terrain_from_dict(w["terrain"]),
             footholds,
         )

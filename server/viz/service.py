@@ -30,6 +30,7 @@ import viser
 
 from gaitcore.hybrid.simulate import Simulation
 from gaitcore.model.compass import CompassGait
+from gaitcore.model.walker import Walker
 from gaitcore.terrain.profiles import Terrain
 from server.viz.export import EXPORT_FPS, Exporter
 from server.viz.playback import MAX_FPS, ClientView
@@ -56,7 +57,7 @@ class VizSource(Protocol):
 
     simulation: Simulation
     terrain: Terrain
-    model: CompassGait
+    model: CompassGait | Walker
 
 
 class VizService:
@@ -154,7 +155,7 @@ class VizService:
 
     # -- showing -------------------------------------------------------------------------
     def show(self, result: Any, client_id: int | None = None, *, session: str | None = None,
-             terrain: Terrain | None = None, model: CompassGait | None = None,
+             terrain: Terrain | None = None, model: CompassGait | Walker | None = None,
              footholds: np.ndarray | None = None, title: str | None = None) -> list[int]:
         """Show a walk to one client, to one ``session`` (its viewers now and later), or
         to every viewer opened directly (neither given; also to later ones).
@@ -204,14 +205,14 @@ class VizService:
 
     # -- exports -------------------------------------------------------------------------
     def export_viser(self, result: Any, *, terrain: Terrain | None = None,
-                     model: CompassGait | None = None, footholds: np.ndarray | None = None,
+                     model: CompassGait | Walker | None = None, footholds: np.ndarray | None = None,
                      title: str | None = None, fps: float = EXPORT_FPS) -> bytes:
         """A ``.viser`` recording of the walk (works whether or not the view is running)."""
         track = Track(walk_from(result, terrain, model, footholds, title))
         return self._exporter.viser_bytes(track, fps)
 
     def export_html(self, result: Any, *, terrain: Terrain | None = None,
-                    model: CompassGait | None = None, footholds: np.ndarray | None = None,
+                    model: CompassGait | Walker | None = None, footholds: np.ndarray | None = None,
                     title: str | None = None, fps: float = EXPORT_FPS) -> bytes:
         """A standalone HTML page that plays the walk offline."""
         track = Track(walk_from(result, terrain, model, footholds, title))

@@ -20,7 +20,16 @@ from typing import Any
 import numpy as np
 
 import gaitcore
-from gaitcore import CompassGait, Flat, Terrain, find_limit_cycle, hzd_gait, simulate
+from gaitcore import (
+    CompassGait,
+    Flat,
+    HZDController,
+    Terrain,
+    Walker,
+    find_limit_cycle,
+    hzd_gait,
+    simulate,
+)
 from server.api.convert import Output, limit_cycle_output, simulation_output, terrain_output
 from server.compute.progress import PROGRESS_INTERVAL, Progress
 from server.compute.tasks.analysis import TASKS as ANALYSIS_TASKS
@@ -63,37 +72,43 @@ class _Reporting:
                        "elapsed": self.last - self.start})
 
 
-def _controller(factory: Callable[[CompassGait], Any] | None, model: CompassGait) -> Any:
+Model = CompassGait | Walker
+
+
+def _controller(factory: Callable[[Model], Any] | None, model: Model) -> Any:
     return None if factory is None else factory(model)
 
 
 #: An initial state ``(q0, dq0)``, or a recipe ``model -> (q0, dq0)`` made in the worker.
 InitialState = (tuple[np.ndarray, np.ndarray]
-                | Callable[[CompassGait], tuple[np.ndarray, np.ndarray]])
+                | Callable[[Model], tuple[np.ndarray, np.ndarray]])
 
 
-def run_simulation(model: CompassGait, start: InitialState, terrain: Terrain,
-                   controller: Callable[[CompassGait], Any] | None, options: dict[str, Any],
+def run_simulation(model: Model, start: InitialState, terrain: Terrain,
+                   controller: Callable[[Model], Any] | None, options: dict[str, Any],
                    request: dict[str, Any] | None, result_id: str,
                    progress: Progress | None = None,
                    cancel: Callable[[], bool] | None = None) -> Output:
     """gaitcore.hybrid.simulate, reporting progress per step when ``progress`` is given.
 
-    ``start`` is ``(q0, dq0)`` or a recipe ``model -> (q0, dq0)``
-    (:class:`server.compute.recipes.OnConstraintStart`); ``request`` is the HTTP request
-    body, kept in the result so that it reproduces the run. Once ``cancel()`` is true the
-    walk ends at the next step's start (status ``stopped``) and what was walked is the
-    result.
+    ``model`` is a compass gait or any walker; ``start`` is ``(q0, dq0)`` or a recipe
+    ``model -> (q0, dq0)`` (:class:`server.compute.recipes.OnConstraintStart`);
+    ``request`` is the HTTP request body, kept in the result so that it reproduces the
+    run. An ``HZDController`` walks the walker it was built on (a compass gait's two-link
+    walker: the same coordinates). Once ``cancel()`` is true the walk ends at the next
+    step's start (status ``stopped``) and what was walked is the result.
     """
     q0, dq0 = start(model) if callable(start) else start
     report = None if progress is None else _Reporting(progress, options["steps"], "steps")
     on_step = (report.until(cancel) if report is not None
                else None if cancel is None else lambda *_: not cancel())
-    sim = simulate(model, q0, dq0, terrain=terrain, controller=_controller(controller, model),
-                   on_step=on_step, **options)
+    law = _controller(controller, model)
+    walked = law.walker if isinstance(law, HZDController) else model
+    sim = simulate(walked, q0, dq0, terrain=terrain, controller=law, on_step=on_step,
+                   **options)
     if report is not None:
         report.report(len(sim.steps), sim.t_final)
-    return simulation_output(sim, model, terrain, result_id, request)
+    return simulation_output(sim, model, terrain, result_id, request, law)
 
 
 def run_limit_cycle(model: CompassGait, q_guess: np.ndarray, dq_guess: np.ndarray,
