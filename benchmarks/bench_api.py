@@ -30,13 +30,20 @@ The server runs on a temporary data directory (its SQLite database and stored re
 with the default library copied in from the user's data directory when it was built
 there before (else built at start-up, once).
 
+``--baseline TREE`` measures a second source tree's server (another checkout, e.g. the
+main branch) in the same run, alternating with this one ``--rounds`` times (each round
+starts each server afresh), and prints both and their ratios: machine load changes
+between runs, so only figures from one run compare. ``--only simulate,dynamics`` limits
+the endpoints; ``--no-abuse`` skips the abuse figures.
+
 Targets on the 2-core reference machine: zero errors; p99 of a 10-step simulation
-≤ 250 ms at 16 clients; /api/dynamics ≥ 500 requests/s; /api/zero-dynamics p50 ≤ 50 ms
+≤ 50 ms at 16 clients; /api/dynamics ≥ 500 requests/s; /api/zero-dynamics p50 ≤ 50 ms
 for one client (the round trip of one drag).
 """
 
 from __future__ import annotations
 
+import argparse
 import http.client
 import json
 import os
@@ -115,11 +122,13 @@ def data_dir() -> Path:
     return directory
 
 
-def start_server(directory: Path) -> tuple[subprocess.Popen, int]:
+def start_server(directory: Path, tree: Path = ROOT) -> tuple[subprocess.Popen, int]:
+    """The server of the source tree ``tree`` on a free port, once it answers."""
     port = _free_port()
+    env = {**os.environ, "PYTHONPATH": str(tree)}
     proc = subprocess.Popen([sys.executable, "-m", "server.cli.main", "serve", "--port", str(port),
                              "--no-viz", "--log-level", "warning", "--data-dir", str(directory)],
-                            cwd=ROOT, stdout=subprocess.DEVNULL, start_new_session=True)
+                            cwd=tree, env=env, stdout=subprocess.DEVNULL, start_new_session=True)
     deadline = time.monotonic() + 600  # a first start builds the default library
     while time.monotonic() < deadline:
         try:
@@ -181,9 +190,21 @@ def load(port: int, path: str, make_body, clients: int, total: int) -> dict:
     for t in threads:
         t.join()
     wall = time.perf_counter() - t0
+    return summarise(latencies, len(errors), wall)
+
+
+def summarise(latencies: list[float], errors: int, wall: float) -> dict:
     lat = np.array(latencies)
-    return {"n": lat.size, "errors": len(errors), "p50": np.percentile(lat, 50),
-            "p99": np.percentile(lat, 99), "rate": lat.size / wall, "load": os.getloadavg()[0]}
+    return {"n": lat.size, "errors": errors, "p50": np.percentile(lat, 50),
+            "p99": np.percentile(lat, 99), "rate": lat.size / wall, "load": os.getloadavg()[0],
+            "latencies": latencies, "wall": wall}
+
+
+def pooled(rows: list[dict]) -> dict:
+    """One row from several rounds: percentiles of all their requests, the total rate."""
+    return {**summarise([x for r in rows for x in r["latencies"]],
+                        sum(r["errors"] for r in rows), sum(r["wall"] for r in rows)),
+            "load": max(r["load"] for r in rows)}
 
 
 def _zero_dynamics_direct() -> None:
@@ -304,45 +325,106 @@ def abuse(port: int) -> list[tuple[str, str]]:
     return out
 
 
-def main() -> None:
-    base = baselines()
+SCENARIOS = {"dynamics": ("/api/dynamics", dynamics_body, "POST /api/dynamics"),
+             "simulate": ("/api/simulate", simulate_body, "POST /api/simulate (10 steps)"),
+             "zero_dynamics": ("/api/zero-dynamics", zero_dynamics_body,
+                               "POST /api/zero-dynamics (501)"),
+             "plan": ("/api/plan", plan_body, "POST /api/plan (100 steps)")}
+
+
+def measure(tree: Path, names: list[str], base: dict[str, float], with_abuse: bool
+            ) -> tuple[dict[tuple[str, int], dict], list[tuple[str, str]]]:
+    """The rows of one server (of source tree ``tree``) on a fresh data directory."""
     directory = data_dir()
-    proc, port = start_server(directory)
-    rows = []
+    proc, port = start_server(directory, tree)
+    rows: dict[tuple[str, int], dict] = {}
+    abused: list[tuple[str, str]] = []
     try:
-        _check_plan(port)
-        base["plan"] = plan_baseline(directory)
-        for name, path, make in (("dynamics", "/api/dynamics", dynamics_body),
-                                 ("simulate", "/api/simulate", simulate_body),
-                                 ("zero_dynamics", "/api/zero-dynamics", zero_dynamics_body),
-                                 ("plan", "/api/plan", plan_body)):
+        if "plan" in names:
+            _check_plan(port)
+            if "plan" not in base:
+                base["plan"] = plan_baseline(directory)
+        for name in names:
+            path, make, _ = SCENARIOS[name]
             load(port, path, make, 4, 20)  # warm up
             for clients in CLIENTS:
-                rows.append((name, clients, load(port, path, make, clients,
-                                                 MAX_REQUESTS[name])))
-        abused = abuse(port)
+                rows[name, clients] = load(port, path, make, clients, MAX_REQUESTS[name])
+        if with_abuse:
+            abused = abuse(port)
     finally:
         stop_server(proc)
         shutil.rmtree(directory, ignore_errors=True)
+    return rows, abused
+
+
+def arguments(argv: list[str] | None) -> argparse.Namespace:
+    p = argparse.ArgumentParser(description="The HTTP API under load (module docstring).")
+    p.add_argument("--only", default=",".join(SCENARIOS),
+                   help=f"comma-separated endpoints among {', '.join(SCENARIOS)} (default all)")
+    p.add_argument("--baseline", type=Path, default=None,
+                   help="another source tree whose server is measured in the same run")
+    p.add_argument("--rounds", type=int, default=1,
+                   help="with --baseline: alternate the two servers this many times")
+    p.add_argument("--no-abuse", action="store_true", help="skip the abuse figures")
+    args = p.parse_args(argv)
+    args.names = [n.strip() for n in args.only.split(",") if n.strip()]
+    unknown = sorted(set(args.names) - set(SCENARIOS))
+    if unknown or not args.names:
+        p.error(f"--only takes endpoints among {', '.join(SCENARIOS)}, got {args.only!r}")
+    if args.rounds < 1:
+        p.error("--rounds must be at least 1")
+    return args
+
+
+def main(argv: list[str] | None = None) -> None:
+    args = arguments(argv)
+    base = baselines()
+    trees = [("this", ROOT)]
+    if args.baseline is not None:
+        trees.append(("baseline", args.baseline.resolve()))
+    runs: dict[str, list[dict[tuple[str, int], dict]]] = {label: [] for label, _ in trees}
+    abused: list[tuple[str, str]] = []
+    for round_ in range(args.rounds):
+        order = trees if round_ % 2 == 0 else trees[::-1]  # neither always goes first
+        for label, tree in order:
+            rows, out = measure(tree, args.names, base,
+                                with_abuse=not args.no_abuse and label == "this" and not abused)
+            runs[label].append(rows)
+            abused = abused or out
     print(f"HTTP API on 127.0.0.1, {os.cpu_count()} cores; server and clients share them.")
-    print(f"{'endpoint':<31}{'clients':>8}{'requests':>10}{'errors':>8}{'p50 ms':>9}"
-          f"{'p99 ms':>9}{'req/s':>9}{'direct ms':>11}{'load':>7}")
-    labels = {"dynamics": "POST /api/dynamics", "simulate": "POST /api/simulate (10 steps)",
-              "zero_dynamics": "POST /api/zero-dynamics (501)",
-              "plan": "POST /api/plan (100 steps)"}
-    for name, clients, r in rows:
-        print(f"{labels[name]:<31}{clients:>8}{r['n']:>10}{r['errors']:>8}"
-              f"{r['p50'] * 1e3:>9.2f}{r['p99'] * 1e3:>9.2f}{r['rate']:>9.1f}"
-              f"{base[name] * 1e3:>11.3f}{r['load']:>7.2f}")
+    if args.baseline is not None:
+        print(f"this: {ROOT}; baseline: {args.baseline.resolve()}; {args.rounds} round(s), "
+              "alternating; percentiles over the requests of every round.")
+    print(f"{'endpoint':<31}{'server':>9}{'clients':>8}{'requests':>10}{'errors':>8}"
+          f"{'p50 ms':>9}{'p99 ms':>9}{'req/s':>9}{'direct ms':>11}{'load':>7}")
+    total_errors = 0
+    for name in args.names:
+        for clients in CLIENTS:
+            summary = {label: pooled([rows[name, clients] for rows in runs[label]])
+                       for label, _ in trees}
+            for label, _ in trees:
+                r = summary[label]
+                total_errors += r["errors"]
+                print(f"{SCENARIOS[name][2]:<31}{label:>9}{clients:>8}{r['n']:>10}"
+                      f"{r['errors']:>8}{r['p50'] * 1e3:>9.2f}{r['p99'] * 1e3:>9.2f}"
+                      f"{r['rate']:>9.1f}{base[name] * 1e3:>11.3f}{r['load']:>7.2f}")
+            if args.baseline is not None:
+                this, ref = summary["this"], summary["baseline"]
+                print(f"{'':<31}{'ratio':>9}{clients:>8}{'':>18}{this['p50'] / ref['p50']:>9.2f}"
+                      f"{this['p99'] / ref['p99']:>9.2f}{this['rate'] / ref['rate']:>9.2f}")
     print("direct ms: baseline, the same gaitcore call in this process (median; for "
           "zero-dynamics the whole task, JSON included).")
-    print(f"plan: flat ground, goal 100 footsteps, {PLANNER}, the default library "
-          "(heavy_hip, 3600 primitives); checked to succeed with 100 steps before timing.")
-    print("load: the 1-minute load average when the row finished.")
-    print("under abuse:")
-    for what, figure in abused:
-        print(f"  {what}: {figure}")
-    total_errors = sum(r["errors"] for _, _, r in rows)
+    if args.baseline is not None:
+        print("ratio: this server's figure over the baseline server's (p50, p99: lower is "
+              "better; req/s: higher is better).")
+    if "plan" in args.names:
+        print(f"plan: flat ground, goal 100 footsteps, {PLANNER}, the default library "
+              "(heavy_hip, 3600 primitives); checked to succeed with 100 steps before timing.")
+    print("load: the 1-minute load average when the row finished (the highest of the rounds).")
+    if abused:
+        print("under abuse:")
+        for what, figure in abused:
+            print(f"  {what}: {figure}")
     print(f"errors: {total_errors}")
     if total_errors:
         raise SystemExit(1)

@@ -90,15 +90,18 @@ class Services:
         await self.jobs.close()
         await self.pool.close()
         await self.job_pool.close()
+        await asyncio.to_thread(self.store.close)  # writes the results still queued
         self.libraries.close()
         await asyncio.to_thread(self.viz.stop)
         self.engine.dispose()
 
     async def run(self, task: str, *args: Any) -> Output:
         """Run a synchronous request's task in the compute pool and store its result
-        (under ``args[-1]``, the result id); errors as :meth:`compute`."""
+        (under ``args[-1]``, the result id) behind the response (:meth:`ResultStore.put_behind`:
+        the response does not wait for the disk, a download of it does); errors as
+        :meth:`compute`."""
         out: Output = await self.compute(task, *args)
-        await asyncio.to_thread(self.store.put, args[-1], out, current_owner())
+        self.store.put_behind(args[-1], out, current_owner())
         return out
 
     def admit(self) -> None:

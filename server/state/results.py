@@ -8,20 +8,36 @@ complete files. The total size is bounded: adding a result removes the least rec
 used ones past ``max_bytes``. A CSV download is made once from the table
 (:meth:`ResultStore.csv_path`) and kept beside it.
 
-A walk (a simulation, a plan execution, a limit cycle's periods) is also kept as the
-arrays the 3D view plays, by name (``walk_t``, ``walk_q``, … in the ``.npz``):
-:meth:`ResultStore.walk` reads only those and the row — not the response body, not the
-table — and :func:`stored_walk` makes the same object from an :class:`Output` in memory,
-so a fresh result is shown without being read back at all.
+One thread writes: :meth:`ResultStore.put` hands it a result and waits until its row is
+committed (a job's result: the job is reported done only once it is kept);
+:meth:`ResultStore.put_behind` hands it a result and returns at once (a synchronous
+request's, whose response carries the result itself). The writer takes whatever has
+queued up as one batch: the files, then every row in one transaction. A result waiting
+in the queue is already found: every reader (:meth:`ResultStore.row` and those built on
+it) first waits for the batch that holds it, so a result id is never unknown once its
+response was sent. :meth:`ResultStore.close` writes what is queued (a clean shutdown loses
+nothing); a crash of the server process (``kill -9``) loses the results of the batch
+being written and of those still queued — at most the few milliseconds of synchronous
+responses sent just before it.
+
+A walk (a simulation, a plan execution, a limit cycle's periods) is shown from its
+samples: the result's own table, or the ``samples`` array beside it when the table is
+something else (a limit cycle's eigenvalues). :meth:`ResultStore.walk` reads those and
+the row — not the response body — and :func:`stored_walk` makes the same object from an
+:class:`Output` in memory, so a fresh result is shown without being read back at all.
+Results stored before this layout also kept the walk's arrays by name (``walk_t``,
+``walk_q``, …: the same numbers a second time); they are read as they are.
 """
 
 from __future__ import annotations
 
 import contextlib
+import logging
 import threading
 import time
 import uuid
-from dataclasses import dataclass
+from collections import deque
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
@@ -34,10 +50,15 @@ from server.api.convert import TRAJECTORY_COLUMNS, Output, WalkContext, csv_text
 from server.state import files
 from server.state.db import results
 
+log = logging.getLogger("server.state.results")
+
 #: A result's files: its body, its arrays, and what is made from them on first download
 #: (the CSV table, the 3D view's exports).
 SUFFIXES = (".json", ".npz", ".csv", ".viser", ".html")
 
+
+#: Most results the writer thread takes as one batch (one transaction).
+BATCH = 64
 
 #: The 3D view's arrays of a walk and the table columns each is taken from.
 WALK_ARRAYS: dict[str, tuple[str, ...]] = {
@@ -145,8 +166,33 @@ def _walk_row(walk: WalkContext | None) -> dict[str, Any] | None:
     }
 
 
+@dataclass(eq=False)
+class _Write:
+    """A result handed to the writer thread; ``done`` is set once it is kept (or failed:
+    ``error``)."""
+
+    result_id: str
+    output: Output
+    owner: str | None
+    nbytes: int
+    done: threading.Event = field(default_factory=threading.Event)
+    error: BaseException | None = None
+
+
+def _arrays(output: Output) -> dict[str, np.ndarray]:
+    """What the ``.npz`` of a result holds: its table, and a walk's footholds and samples
+    (when they are not the table)."""
+    arrays: dict[str, Any] = {"table": np.asarray(output.table)}
+    if output.walk is not None and output.walk.footholds is not None:
+        arrays["footholds"] = np.asarray(output.walk.footholds, dtype=float)
+    if output.walk is not None and output.walk.samples is not None:
+        arrays["samples"] = np.asarray(output.walk.samples, dtype=float)
+    return arrays
+
+
 class ResultStore:
-    """Results in the database and the data directory, bounded by ``max_bytes`` in total.
+    """Results in the database and the data directory, bounded by ``max_bytes`` in total,
+    written by one thread of its own (module docstring); :meth:`close` stops it.
 
     A result larger than the whole budget is not kept at all (the response that carried
     it was still sent).
@@ -157,6 +203,15 @@ class ResultStore:
         directory.mkdir(parents=True, exist_ok=True)
         files.sweep(directory)
         self._lock = threading.Lock()
+        self._queue: deque[_Write] = deque()
+        #: Results queued or being written, by id: what readers wait for.
+        self._pending: dict[str, _Write] = {}
+        self._wake = threading.Condition()
+        self._closing = False
+        self._writer = threading.Thread(
+            target=self._write_loop, name="result-store writer", daemon=True
+        )
+        self._writer.start()
 
     def _path(self, result_id: str, suffix: str) -> Path:
         if not result_id.isalnum():  # ids are hex; never a path
@@ -164,48 +219,115 @@ class ResultStore:
         return self.directory / f"{result_id}{suffix}"
 
     def put(self, result_id: str, output: Output, owner: str | None = None) -> bool:
-        """Store ``output``; False if it is too large to keep. Blocks on disk: call it from
-        a thread (:func:`asyncio.to_thread`) in the event loop.
+        """Store ``output`` and wait until it is kept; False if it is too large to keep.
+        Blocks on disk: call it from a thread (:func:`asyncio.to_thread`) in the event loop.
+        An error writing it is raised here.
 
         The files are written atomically but not fsynced (``durable=False`` in
         :mod:`server.state.files`): a result survives any restart or crash of the server,
         as its database row does; an fsync per request would double a short request's
         latency under load."""
-        arrays: dict[str, Any] = {"table": np.asarray(output.table)}
-        if output.walk is not None and output.walk.footholds is not None:
-            arrays["footholds"] = np.asarray(output.walk.footholds, dtype=float)
-        if output.walk is not None and output.walk.samples is not None:
-            arrays["samples"] = np.asarray(output.walk.samples, dtype=float)
-        if output.walk is not None:
-            arrays.update(
-                {f"walk_{k}": np.ascontiguousarray(v) for k, v in walk_arrays(output).items()}
-            )
-        size = len(output.json) + sum(a.nbytes for a in arrays.values())
-        if size > self.max_bytes:
+        write = self._submit(result_id, output, owner)
+        if write is None:
             return False
-        files.write_with(
-            self._path(result_id, ".npz"),
-            lambda f: np.savez(f, allow_pickle=False, **arrays),
-            durable=False,
-        )
-        files.write_bytes(self._path(result_id, ".json"), output.json, durable=False)
-        now = time.time()
-        row = {
-            "id": result_id,
-            "kind": output.kind,
-            "owner": owner,
-            "created_at": now,
-            "used_at": now,
-            "nbytes": size,
-            "columns": list(output.columns),
-            "summary": _plain(output.summary),
-            "walk": _walk_row(output.walk),
-        }
-        with self._lock, self.engine.begin() as conn:
-            conn.execute(delete(results).where(results.c.id == result_id))
-            conn.execute(insert(results).values(**row))
-            self._evict(conn)
+        write.done.wait()
+        if write.error is not None:
+            raise write.error
         return True
+
+    def put_behind(self, result_id: str, output: Output, owner: str | None = None) -> bool:
+        """Queue ``output`` for the writer and return at once (it never blocks: call it in
+        the event loop); False if it is too large to keep. Readers of ``result_id`` wait
+        for it; a clean :meth:`close` writes it, a crash before its batch is committed
+        loses it (module docstring)."""
+        return self._submit(result_id, output, owner) is not None
+
+    def _submit(self, result_id: str, output: Output, owner: str | None) -> _Write | None:
+        self._path(result_id, ".json")  # refuses an id that is not one
+        size = len(output.json) + sum(a.nbytes for a in _arrays(output).values())
+        if size > self.max_bytes:
+            return None
+        write = _Write(result_id, output, owner, size)
+        with self._wake:
+            if self._closing:
+                raise RuntimeError("the result store is closed")
+            self._pending[result_id] = write
+            self._queue.append(write)
+            self._wake.notify()
+        return write
+
+    def _write_loop(self) -> None:
+        while True:
+            with self._wake:
+                while not self._queue and not self._closing:
+                    self._wake.wait()
+                if not self._queue:
+                    return
+                batch = [self._queue.popleft() for _ in range(min(BATCH, len(self._queue)))]
+            try:
+                self._write(batch)
+            except Exception as exc:  # each waiting put() raises it; the writer carries on
+                log.exception("could not store %d result(s)", len(batch))
+                for w in batch:
+                    w.error = exc
+            with self._wake:
+                for w in batch:
+                    if self._pending.get(w.result_id) is w:
+                        del self._pending[w.result_id]
+                    w.done.set()
+
+    def _write(self, batch: list[_Write]) -> None:
+        """The files of every result in ``batch``, then their rows in one transaction."""
+        now = time.time()
+        rows = []
+        for w in batch:
+            out = w.output
+            arrays = _arrays(out)
+            files.write_with(
+                self._path(w.result_id, ".npz"),
+                lambda f, arrays=arrays: np.savez(f, allow_pickle=False, **arrays),
+                durable=False,
+            )
+            files.write_bytes(self._path(w.result_id, ".json"), out.json, durable=False)
+            rows.append(
+                {
+                    "id": w.result_id,
+                    "kind": out.kind,
+                    "owner": w.owner,
+                    "created_at": now,
+                    "used_at": now,
+                    "nbytes": w.nbytes,
+                    "columns": list(out.columns),
+                    "summary": _plain(out.summary),
+                    "walk": _walk_row(out.walk),
+                }
+            )
+        latest = list({row["id"]: row for row in rows}.values())  # an id twice: the last
+        with self._lock, self.engine.begin() as conn:
+            conn.execute(delete(results).where(results.c.id.in_([r["id"] for r in latest])))
+            conn.execute(insert(results), latest)
+            self._evict(conn)
+
+    def _settle(self, result_id: str) -> None:
+        """Wait until a queued result ``result_id`` is written (at once if it is not)."""
+        write = self._pending.get(result_id)
+        if write is not None:
+            write.done.wait()
+
+    def flush(self) -> None:
+        """Wait until every result queued so far is written."""
+        with self._wake:
+            queued = list(self._pending.values())
+        for write in queued:
+            write.done.wait()
+
+    def close(self) -> None:
+        """Write what is queued, then stop the writer thread (idempotent). Blocks: call it
+        from a thread in the event loop."""
+        with self._wake:
+            self._closing = True
+            self._wake.notify()
+        self._writer.join()
 
     def _evict(self, conn: Any) -> None:
         total = conn.execute(select(func.coalesce(func.sum(results.c.nbytes), 0))).scalar_one()
@@ -222,9 +344,11 @@ class ResultStore:
             total -= nbytes
 
     def row(self, result_id: str) -> dict[str, Any] | None:
-        """The result's row (and marks it used), or None."""
+        """The result's row (and marks it used), or None. Blocks while the result is queued
+        for writing: call it from a thread."""
         if not result_id.isalnum():
             return None
+        self._settle(result_id)
         with self.engine.begin() as conn:
             found = conn.execute(select(results).where(results.c.id == result_id)).mappings()
             row = found.first()
@@ -270,9 +394,9 @@ class ResultStore:
             raise NotAWalkError(result_id, row["kind"])
         try:
             with np.load(self._path(result_id, ".npz"), allow_pickle=False) as z:
-                if "walk_t" in z.files:
+                if "walk_t" in z.files:  # stored when the walk's arrays were kept by name
                     arrays = {k: z[f"walk_{k}"] for k in WALK_ARRAYS}
-                else:  # stored before the walk's arrays were kept by name
+                else:
                     samples = "samples" in z.files
                     source = z["samples"] if samples else z["table"]
                     columns = (
@@ -292,6 +416,7 @@ class ResultStore:
         )
 
     def json_path(self, result_id: str) -> Path:
+        """The response body's file (written: ask :meth:`row` first, which waits for it)."""
         return self._path(result_id, ".json")
 
     def csv_path(self, result_id: str) -> Path:
@@ -306,6 +431,9 @@ class ResultStore:
         return path
 
     def forget(self, result_id: str) -> None:
+        with contextlib.suppress(KeyError):
+            self._path(result_id, ".json")
+            self._settle(result_id)
         with self._lock, self.engine.begin() as conn:
             conn.execute(delete(results).where(results.c.id == result_id))
         for suffix in SUFFIXES:
@@ -314,12 +442,14 @@ class ResultStore:
 
     @property
     def nbytes(self) -> int:
+        self.flush()
         with self.engine.connect() as conn:
             return int(
                 conn.execute(select(func.coalesce(func.sum(results.c.nbytes), 0))).scalar_one()
             )
 
     def __len__(self) -> int:
+        self.flush()
         with self.engine.connect() as conn:
             return int(conn.execute(select(func.count()).select_from(results)).scalar_one())
 

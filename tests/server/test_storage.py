@@ -88,6 +88,26 @@ def test_results_libraries_and_finished_jobs_survive_a_restart(tmp_path, databas
         server.stop()
 
 
+def test_every_answered_walk_survives_a_stop_right_after_it(tmp_path, database_url):
+    # The store writes a synchronous result behind its response; a clean stop writes what
+    # is still queued, so no id answered 200 is unknown after the restart.
+    server = ServerProcess(tmp_path, database_url).start()
+    bodies = {}
+    for i in range(12):
+        walk = {**WALK, "state": {**START, "x": [0.0, 0.0, 0.4 + 1e-3 * i, -2.0]}}
+        status, raw = server.request("POST", "/api/simulate", walk)
+        assert status == 200, raw
+        bodies[json.loads(raw)["result_id"]] = raw
+    assert server.stop() in STOPPED, server.log
+
+    server.start()
+    try:
+        for result_id, raw in bodies.items():
+            assert server.request("GET", f"/api/results/{result_id}.json") == (200, raw)
+    finally:
+        server.stop()
+
+
 @pytest.mark.parametrize("sig", [signal.SIGTERM, signal.SIGKILL])
 def test_a_running_job_cut_by_a_restart_is_interrupted_and_can_run_again(tmp_path,
                                                                         database_url, sig):
