@@ -17,6 +17,11 @@ was killed).
 
 Processes are forked from a forkserver that has imported gaitcore (and the tasks), so a
 replacement starts in milliseconds, and no process is forked from the threaded server.
+
+The server reads a worker's messages without blocking (:class:`_Frames`): a result of a
+few hundred kilobytes (a walk's JSON body and table) arrives in pieces while the worker
+writes it, and a blocking read would hold the event loop until the worker — on a busy
+machine, descheduled between pieces — had written the last one.
 """
 
 from __future__ import annotations
@@ -27,9 +32,11 @@ import logging
 import multiprocessing as mp
 import os
 import signal
+import struct
 import time
 from collections.abc import Awaitable, Callable
 from multiprocessing.connection import Connection
+from multiprocessing.reduction import ForkingPickler
 from typing import Any
 
 log = logging.getLogger("server.compute.workers")
@@ -124,6 +131,45 @@ def _worker_main(conn: Connection, stop: Any) -> None:
             conn.send(("done", result))
 
 
+class _Frames:
+    """Messages of a :class:`multiprocessing.connection.Connection`, cut from the bytes as
+    they arrive: each is a 4-byte big-endian length (-1: an 8-byte length follows) and a
+    pickle — the framing ``Connection.send`` writes."""
+
+    def __init__(self) -> None:
+        self._buffer = bytearray()
+
+    def feed(self, data: bytes) -> list[Any]:
+        """The messages completed by ``data``."""
+        buf = self._buffer
+        buf += data
+        out, start = [], 0
+        while True:
+            if len(buf) - start < 4:
+                break
+            (size,) = struct.unpack_from("!i", buf, start)
+            head = 4
+            if size == -1:
+                if len(buf) - start < 12:
+                    break
+                (size,) = struct.unpack_from("!Q", buf, start + 4)
+                head = 12
+            if len(buf) - start - head < size:
+                break
+            body = memoryview(buf)[start + head:start + head + size]
+            try:
+                out.append(ForkingPickler.loads(body))
+            finally:
+                body.release()
+            start += head + size
+        del buf[:start]
+        return out
+
+
+#: Most bytes read from a worker's pipe per wake-up of the event loop.
+_READ_CHUNK = 1 << 20
+
+
 class _Worker:
     def __init__(self) -> None:
         self.conn, child = _CONTEXT.Pipe()
@@ -139,23 +185,32 @@ class _Worker:
         loop = asyncio.get_running_loop()
         inbox: asyncio.Queue[tuple[str, Any]] = asyncio.Queue()
         fd = self.conn.fileno()
+        frames = _Frames()
 
         def readable() -> None:
             try:
-                while self.conn.poll():
-                    inbox.put_nowait(self.conn.recv())
-            except (EOFError, OSError):
+                data = os.read(fd, _READ_CHUNK)
+            except BlockingIOError:
+                return
+            except OSError:
+                data = b""
+            if not data:  # end of file: the worker is gone
                 loop.remove_reader(fd)
                 inbox.put_nowait(("died", f"worker process exited "
                                           f"(code {self.process.exitcode})"))
+                return
+            for message in frames.feed(data):
+                inbox.put_nowait(message)
 
-        loop.add_reader(fd, readable)
         self.stop.clear()
         try:
-            try:
-                self.conn.send((name, args))
-            except OSError as exc:  # the worker died (or the pool closed) before the task
-                raise TaskFailedError(f"worker process unavailable ({exc})") from exc
+            os.set_blocking(fd, True)  # the task's arguments go out whole
+            self.conn.send((name, args))
+            os.set_blocking(fd, False)
+        except OSError as exc:  # the worker died (or the pool closed) before the task
+            raise TaskFailedError(f"worker process unavailable ({exc})") from exc
+        loop.add_reader(fd, readable)
+        try:
             while True:
                 kind, payload = await inbox.get()
                 if kind == "progress":
