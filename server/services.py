@@ -95,13 +95,15 @@ class Services:
         await asyncio.to_thread(self.viz.stop)
         self.engine.dispose()
 
-    async def run(self, task: str, *args: Any) -> Output:
-        """Run a synchronous request's task in the compute pool and store its result
-        (under ``args[-1]``, the result id) behind the response (:meth:`ResultStore.put_behind`:
-        the response does not wait for the disk, a download of it does); errors as
-        :meth:`compute`."""
+    async def run(self, task: str, *args: Any, result_id: str | None = None) -> Output:
+        """Run a synchronous request's task in the compute pool and store its result under
+        ``result_id`` (default ``args[-1]``) behind the response
+        (:meth:`ResultStore.put_behind`: the response does not wait for the disk, a
+        download of it does); errors as :meth:`compute`. The arguments may be one
+        :class:`server.compute.workers.Prepared`: made in the worker."""
         out: Output = await self.compute(task, *args)
-        self.store.put_behind(args[-1], out, current_owner())
+        self.store.put_behind(args[-1] if result_id is None else result_id, out,
+                              current_owner())
         return out
 
     def admit(self) -> None:

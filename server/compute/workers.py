@@ -35,6 +35,7 @@ import signal
 import struct
 import time
 from collections.abc import Awaitable, Callable
+from dataclasses import dataclass
 from multiprocessing.connection import Connection
 from multiprocessing.reduction import ForkingPickler
 from typing import Any
@@ -87,6 +88,24 @@ SERVER_TASKS = {"write_csv": ("server.state.results", "write_csv"),
                 "viz_export": ("server.compute.exports", "export_walk")}
 
 
+@dataclass(frozen=True)
+class Prepared:
+    """A task's arguments made in the worker: ``build(*inputs)`` returns them (a gaitcore
+    ``ValueError`` raised there is the task's input error). For a request whose
+    arguments take CPU to make — a walker's model and its checks from the validated
+    request — so that the event loop only hands the request over. ``build`` must be
+    picklable (a module-level function or a class's method)."""
+
+    build: Callable[..., tuple[Any, ...]]
+    inputs: tuple[Any, ...]
+
+
+def _arguments(args: tuple[Any, ...]) -> tuple[Any, ...]:
+    if len(args) == 1 and isinstance(args[0], Prepared):
+        return tuple(args[0].build(*args[0].inputs))
+    return args
+
+
 def _task(name: str, cancel: Callable[[], bool]) -> Callable[..., Any]:
     import functools
 
@@ -120,7 +139,7 @@ def _worker_main(conn: Connection, stop: Any) -> None:
         except (EOFError, OSError):
             return
         try:
-            result = _task(name, stop.is_set)(*args, progress=progress)
+            result = _task(name, stop.is_set)(*_arguments(args), progress=progress)
         except ValidationError as exc:
             conn.send(("error", f"ValidationError: {exc}"))
         except ValueError as exc:

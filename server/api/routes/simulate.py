@@ -8,6 +8,7 @@ from fastapi import APIRouter, Body, Query, Response
 
 from server.api.errors import core_input, error_responses
 from server.api.schemas.simulate import SimulateRequest, SimulateResult
+from server.compute.workers import Prepared
 from server.services import ServicesDep
 from server.state.results import new_id
 from server.viz.service import SESSION_PATTERN
@@ -62,7 +63,10 @@ async def simulate(body: Annotated[SimulateRequest, Body(openapi_examples=EXAMPL
                    show: Annotated[str | None, Query(
                        pattern=SESSION_PATTERN, description="a page's 3D-view session: play "
                        "the walk there (as POST /api/viz/show would)")] = None) -> Response:
-    out = await services.run("simulate", *simulation_args(body, new_id()))
+    # The model and the start are made in the worker (its ValueError is the same 422).
+    result_id = new_id()
+    out = await services.run("simulate", Prepared(SimulateRequest.task_args, (body, result_id)),
+                             result_id=result_id)
     if show is not None:
         await show_output(services.viz, out, show)
     return Response(out.json, media_type="application/json")
