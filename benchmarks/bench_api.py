@@ -125,7 +125,8 @@ def data_dir() -> Path:
 def start_server(directory: Path, tree: Path = ROOT) -> tuple[subprocess.Popen, int]:
     """The server of the source tree ``tree`` on a free port, once it answers."""
     port = _free_port()
-    env = {**os.environ, "PYTHONPATH": str(tree)}
+    path = [str(tree), *filter(None, [os.environ.get("PYTHONPATH")])]  # the tree's code first
+    env = {**os.environ, "PYTHONPATH": os.pathsep.join(path)}
     proc = subprocess.Popen([sys.executable, "-m", "server.cli.main", "serve", "--port", str(port),
                              "--no-viz", "--log-level", "warning", "--data-dir", str(directory)],
                             cwd=tree, env=env, stdout=subprocess.DEVNULL, start_new_session=True)

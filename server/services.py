@@ -25,7 +25,7 @@ from server.settings import Settings
 from server.state import db
 from server.state.jobs import JobManager
 from server.state.libraries import LibraryRegistry
-from server.state.results import ResultStore
+from server.state.results import ResultStore, StoreClosedError
 from server.viz.service import VizService
 
 log = logging.getLogger("server")
@@ -102,8 +102,12 @@ class Services:
         download of it does); errors as :meth:`compute`. The arguments may be one
         :class:`server.compute.workers.Prepared`: made in the worker."""
         out: Output = await self.compute(task, *args)
-        self.store.put_behind(args[-1] if result_id is None else result_id, out,
-                              current_owner())
+        try:
+            self.store.put_behind(args[-1] if result_id is None else result_id, out,
+                                  current_owner())
+        except StoreClosedError:  # an id that would not be found after the restart: none
+            raise HTTPException(503, "the server is shutting down; retry in a moment",
+                                headers={"Retry-After": "5"}) from None
         return out
 
     def admit(self) -> None:

@@ -75,6 +75,10 @@ def new_id() -> str:
     return uuid.uuid4().hex
 
 
+class StoreClosedError(RuntimeError):
+    """The store was closed (the server is shutting down): nothing more is kept."""
+
+
 class NotAWalkError(LookupError):
     """The stored result is not a walk (``kind`` says what it is)."""
 
@@ -250,7 +254,7 @@ class ResultStore:
         write = _Write(result_id, output, owner, size)
         with self._wake:
             if self._closing:
-                raise RuntimeError("the result store is closed")
+                raise StoreClosedError("the result store is closed")
             self._pending[result_id] = write
             self._queue.append(write)
             self._wake.notify()

@@ -12,7 +12,14 @@ import pytest
 from gaitcore import CompassGait, Slope, from_drake, simulate
 from server.api.convert import Output, WalkContext, simulation_output
 from server.state import db
-from server.state.results import WALK_ARRAYS, ResultStore, new_id, stored_walk, walk_arrays
+from server.state.results import (
+    WALK_ARRAYS,
+    ResultStore,
+    StoreClosedError,
+    new_id,
+    stored_walk,
+    walk_arrays,
+)
 
 SLOPE = Slope(0.0525)
 
@@ -80,7 +87,7 @@ def test_a_queued_result_is_found_at_once(tmp_path, walk):
 def test_a_result_put_after_close_is_refused(tmp_path, walk):
     store = open_store(tmp_path)
     store.close()
-    with pytest.raises(RuntimeError, match="closed"):
+    with pytest.raises(StoreClosedError, match="closed"):
         store.put_behind(new_id(), walk)
 
 
