@@ -287,11 +287,8 @@ class ResultStore:
         for w in batch:
             out = w.output
             arrays = _arrays(out)
-            files.write_with(
-                self._path(w.result_id, ".npz"),
-                lambda f, arrays=arrays: np.savez(f, allow_pickle=False, **arrays),
-                durable=False,
-            )
+            with files.atomic_writer(self._path(w.result_id, ".npz"), durable=False) as f:
+                np.savez(f, allow_pickle=False, **arrays)
             files.write_bytes(self._path(w.result_id, ".json"), out.json, durable=False)
             rows.append(
                 {
