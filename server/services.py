@@ -25,7 +25,7 @@ from server.settings import Settings
 from server.state import db
 from server.state.jobs import JobManager
 from server.state.libraries import LibraryRegistry
-from server.state.results import ResultStore
+from server.state.results import ResultStore, StoreClosedError
 from server.viz.service import VizService
 
 log = logging.getLogger("server")
@@ -90,15 +90,24 @@ class Services:
         await self.jobs.close()
         await self.pool.close()
         await self.job_pool.close()
+        await asyncio.to_thread(self.store.close)  # writes the results still queued
         self.libraries.close()
         await asyncio.to_thread(self.viz.stop)
         self.engine.dispose()
 
-    async def run(self, task: str, *args: Any) -> Output:
-        """Run a synchronous request's task in the compute pool and store its result
-        (under ``args[-1]``, the result id); errors as :meth:`compute`."""
+    async def run(self, task: str, *args: Any, result_id: str | None = None) -> Output:
+        """Run a synchronous request's task in the compute pool and store its result under
+        ``result_id`` (default ``args[-1]``) behind the response
+        (:meth:`ResultStore.put_behind`: the response does not wait for the disk, a
+        download of it does); errors as :meth:`compute`. The arguments may be one
+        :class:`server.compute.workers.Prepared`: made in the worker."""
         out: Output = await self.compute(task, *args)
-        await asyncio.to_thread(self.store.put, args[-1], out, current_owner())
+        try:
+            self.store.put_behind(args[-1] if result_id is None else result_id, out,
+                                  current_owner())
+        except StoreClosedError:  # an id that would not be found after the restart: none
+            raise HTTPException(503, "the server is shutting down; retry in a moment",
+                                headers={"Retry-After": "5"}) from None
         return out
 
     def admit(self) -> None:
