@@ -104,6 +104,29 @@ def test_simulate_equals_gaitcore_simulate():
     assert body["trajectory"]["t"] == sim.t.tolist()
 
 
+def test_simulate_any_walker_equals_gaitcore_simulate(tmp_path):
+    """RABBIT from the flags (its five coordinates) under a joint PD law from the scenario
+    file, --kp overriding the file's gain: the API's request model, the same walk."""
+    from gaitcore import JointPD, walker_preset
+    from gaitcore.vhc.gait_design import feet_apart, standing_configuration
+
+    rabbit = walker_preset("rabbit")
+    q0 = feet_apart(rabbit, 0.3, standing_configuration(rabbit))
+    path = tmp_path / "rabbit.json"
+    path.write_text(json.dumps({"kind": "simulate", "steps": 2, "controller": {
+        "kind": "joint_pd", "kp": 10.0, "kd": 20.0}}))
+    out = cli("simulate", "--scenario", path, "--model", "rabbit", "--q", *q0.tolist(),
+              "--dq", *[0.0] * 5, "--kp", 200.0)
+    body = json.loads(out.stdout)
+    assert out.returncode == (0 if body["ok"] else 1), out.stderr  # a fall is a result
+    target = tuple(float(q0[j]) for j in rabbit.actuated)
+    sim = simulate(rabbit, q0, np.zeros(5), steps=2, controller=JointPD(target, 200.0, 20.0))
+    assert body["status"] == sim.status.value and body["trajectory"]["q"] == sim.q.tolist()
+    assert body["walker"]["name"] == "rabbit" and "result_id" not in body
+    out = cli("simulate", "--model", "rabbit", "--q", 1.8, -3.6, "--dq", 0.4, -2.4)
+    assert out.returncode == 2 and "state.q must have 5 numbers" in out.stderr, out.stderr
+
+
 def test_simulate_on_an_hzd_gait_equals_gaitcore():
     body = cli_json("simulate", "--scenario", HZD, "--impacts-only")
     gait = hzd_gait("flat")
@@ -181,7 +204,8 @@ def test_limit_cycle_that_fails_exits_1():
 STATE = {"state": {"q": [1.5, -3.0], "dq": [1, 0]}}
 BAD_SCENARIOS = [
     ({"modle": "goswami"}, "modle: Extra inputs are not permitted"),
-    ({"model": "giant"}, "model.preset: Input should be 'seed', 'goswami' or 'heavy_hip'"),
+    ({"model": "giant"}, "model.preset: Input should be 'seed', 'goswami', 'heavy_hip', "
+                         "'three_link' or 'rabbit'"),
     ({"model": {"leg_mass": 5, "leg_length": 1, "leg_com_from_foot": 1.5, "leg_inertia": 0,
                 "hip_mass": 10, "gravity": 9.81}, **STATE},
      "model.parameters: leg_com_from_foot must lie in (0, leg_length)"),
@@ -224,7 +248,8 @@ def test_bad_scenarios_exit_2_naming_the_field(tmp_path, content, message):
 @pytest.mark.parametrize(("args", "message"), [
     (["simulate", "--scenario", "missing.json"], "--scenario: cannot read missing.json"),
     (["simulate", "--drake", 0, 0, 0.4, -2, "--q", 1.5, -3], "give one initial state"),
-    (["simulate", "--drake", 0, 0, 0.4, -2, "--kp", 100], "--kp: only with a vhc controller"),
+    (["simulate", "--drake", 0, 0, 0.4, -2, "--kp", 100],
+     "--kp: only with a vhc, hzd or joint_pd controller"),
     (["limit-cycle", "--drake", 0, 0, 0.4, -2, "--terrain",
       '{"kind": "blocks", "edges": [0, 1], "heights": [0]}'],
      "terrain: Input tag 'blocks' found using 'kind' does not match any of the expected "

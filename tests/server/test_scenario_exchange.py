@@ -106,7 +106,7 @@ def test_a_file_the_page_cannot_hold_is_refused_naming_the_field(tmp_path):
 
 @pytest.mark.parametrize(("change", "field"), [
     ({"steps": 0}, "steps"),
-    ({"model": {"leg_mass": -1.0}}, "model.parameters.leg_mass"),
+    ({"model": {"leg_mass": -1.0}}, "model.compass.leg_mass"),
     ({"start": {"on_constraint": True, "z0": -1.0}}, "start.z0"),
     ({"terrain": {"kind": "slope", "angle": 3.0}}, "terrain.terrain.slope.angle"),
 ])

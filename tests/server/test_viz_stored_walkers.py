@@ -18,8 +18,9 @@ GAINS = {"kp": 2500.0, "kd": 100.0}
 
 @pytest.fixture(scope="module")
 def client():
+    # A generous request limit: a fresh worker's first RABBIT walk compiles its kernels.
     settings = app_settings(viz_enabled=True, viz_port=free_port(), compute_workers=1,
-                            job_workers=1)
+                            job_workers=1, request_time_limit=600.0)
     with make_client(settings) as c:
         yield c
 
