@@ -244,9 +244,10 @@ def trajectory_table(sim: Simulation, model: CompassGait | Walker) -> np.ndarray
     """A simulation's samples as a :data:`TRAJECTORY_COLUMNS` table (a compass gait) or a
     :func:`walker_columns` one (any other walker)."""
     if isinstance(model, Walker):
-        pts = model.points_world(sim.q, ("hip", "swing_foot"), sim.stance_foot)
+        assert sim.torques is not None  # Simulation.__post_init__
+        at = model.points_world(sim.q, ("hip", "swing_foot"), sim.stance_foot)
         return np.column_stack([sim.t, sim.step, sim.q, sim.dq, sim.torques, sim.energy,
-                                sim.stance_foot, pts[:, 0, :], pts[:, 1, :]])
+                                sim.stance_foot, at[:, 0, :], at[:, 1, :]])
     pts = model.points(sim.q, sim.stance_foot)
     return np.column_stack([sim.t, sim.step, sim.q, sim.dq, sim.torque, sim.energy,
                             sim.stance_foot, pts["hip"], pts["swing_foot"],

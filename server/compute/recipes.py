@@ -93,7 +93,6 @@ class OnConstraintStart:
 
     def __call__(self, model: CompassGait | Walker) -> tuple[np.ndarray, np.ndarray]:
         try:
-            return on_constraint_state(model, self.first, self.second,  # type: ignore[arg-type]  # a pair of one kind (the request's controller)
-                                       z0=self.z0)
+            return on_constraint_state(model, self.first, self.second, z0=self.z0)
         except ValueError as exc:
             raise ValueError(f"start.{exc}") from exc

@@ -361,14 +361,15 @@ class SimulateResult(BaseModel):
         if isinstance(controller, HZDController):
             cs = controller.constraints
             phases = [cs[min(k, len(cs) - 1)] for k in range(len(sim.steps))]
-        extra: dict[str, Any] = {}
-        if not compass:
-            extra = {"walker": walker_labels(model)}
+        extra: dict[str, Any]
+        if isinstance(model, CompassGait):
+            extra = {"model": model_out(model)}
+        else:
+            extra = {"model": walker_form(model), "walker": walker_labels(model)}
         assert sim.torques is not None  # Simulation.__post_init__
         return cls.model_construct(
             request=request, result_id=result_id, status=sim.status.value,
-            message=sim.message, ok=bool(sim.ok),
-            model=model_out(model) if compass else walker_form(model), **extra,
+            message=sim.message, ok=bool(sim.ok), **extra,
             terrain=terrain.to_dict(),
             steps=[StepOut.from_core(r, p) for r, p in zip(sim.steps, phases, strict=True)],
             final=FinalState.model_construct(

@@ -75,7 +75,7 @@ class _Reporting:
 Model = CompassGait | Walker
 
 
-def _controller(factory: Callable[[Model], Any] | None, model: Model) -> Any:
+def _controller(factory: Callable[[Any], Any] | None, model: Model) -> Any:
     return None if factory is None else factory(model)
 
 
