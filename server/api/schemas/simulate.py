@@ -52,7 +52,6 @@ from server.api.schemas.state import WalkerState, check_length
 from server.api.schemas.terrain import FlatTerrain, TerrainSpec
 from server.api.schemas.walker import (
     CompassWalker,
-    LinksWalker,
     WalkerSpec,
     build_walker,
     walker_form,
@@ -329,9 +328,10 @@ class SimulateResult(BaseModel):
     status: StatusName
     message: str
     ok: bool = Field(description="status is steps_done")
-    model: ModelParameters | LinksWalker = Field(
-        description="a compass gait's parameters; any other walker's 'links' form (what the "
-                    "walk is drawn from; POST it back as model)")
+    model: ModelParameters | dict[str, Any] = Field(
+        description="a compass gait's parameters; any other walker's 'links' form "
+                    "(LinksWalker: what the walk is drawn from; its numbers are the walker's "
+                    "own, also beyond the form's input bounds)")
     walker: WalkerLabels | None = Field(
         None, exclude_if=_absent, description="absent for a compass gait")
     terrain: dict[str, Any] = Field(description="the terrain as gaitcore's Terrain.to_dict")
@@ -365,7 +365,8 @@ class SimulateResult(BaseModel):
         if isinstance(model, CompassGait):
             extra = {"model": model_out(model)}
         else:
-            extra = {"model": walker_form(model), "walker": walker_labels(model)}
+            extra = {"model": walker_form(model).model_dump(mode="json"),
+                     "walker": walker_labels(model)}
         assert sim.torques is not None  # Simulation.__post_init__
         return cls.model_construct(
             request=request, result_id=result_id, status=sim.status.value,
