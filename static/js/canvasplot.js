@@ -66,6 +66,8 @@ function dataExtent(values) {
  *    bar: {label, unit, min, max, log} | null, marker: {x, y, label} | null}
  *   {kind: "scatter", x: {label, unit}, y: {label, unit}, points: [{x, y, color}],
  *    vline: {x, label} | null}
+ *   {kind: "lines", x: {label, unit}, y: {label, unit}, lines: [{x: [...], y: [...], color}]}
+ *    (curves in the plane, e.g. an orbit on a phase portrait; null breaks a line)
  * and `pick(px, py)` answers which cell or point is under a canvas position.
  */
 export class CanvasPlot {
@@ -109,6 +111,7 @@ export class CanvasPlot {
     const box = (this.box = this._layout(width));
     ctx.font = "12px system-ui, sans-serif";
     if (this.spec.kind === "heatmap") this._heatmap(ctx, box);
+    else if (this.spec.kind === "lines") this._lines(ctx, box);
     else this._scatter(ctx, box);
     c.dataset.drawn = this.spec.kind;
   }
@@ -182,6 +185,35 @@ export class CanvasPlot {
       ctx.fill();
     }
     this.canvas.dataset.points = String(points.length);
+  }
+
+  _lines(ctx, box) {
+    const { lines } = this.spec;
+    this._scales(box, dataExtent(lines.flatMap((l) => l.x)), dataExtent(lines.flatMap((l) => l.y)));
+    this._axes(ctx, box, true);
+    ctx.save();
+    ctx.beginPath();
+    ctx.rect(box.left, box.top, box.width, box.height);
+    ctx.clip();
+    ctx.lineWidth = 1.5;
+    let samples = 0;
+    for (const l of lines) {
+      ctx.strokeStyle = l.color;
+      ctx.beginPath();
+      let pen = false;
+      for (let i = 0; i < l.x.length; i++) {
+        if (!Number.isFinite(l.x[i]) || !Number.isFinite(l.y[i])) { pen = false; continue; }
+        const px = this.sx(l.x[i]), py = this.sy(l.y[i]);
+        if (pen) ctx.lineTo(px, py);
+        else ctx.moveTo(px, py);
+        pen = true;
+        samples += 1;
+      }
+      ctx.stroke();
+    }
+    ctx.restore();
+    this.canvas.dataset.lines = String(lines.length);
+    this.canvas.dataset.points = String(samples);
   }
 
   _axes(ctx, box, grid = false) {
@@ -266,6 +298,7 @@ export class CanvasPlot {
       const row = Math.min(g.ny - 1, Math.floor((py - b.top) / g.ch));
       return { i: g.flipX ? g.nx - 1 - col : col, j: g.flipY ? row : g.ny - 1 - row };
     }
+    if (!this.spec.points) return null;
     let best = null, dist = 64;
     this.spec.points.forEach((p, index) => {
       const d = (this.sx(p.x) - px) ** 2 + (this.sy(p.y) - py) ** 2;

@@ -14,7 +14,7 @@ function sizeOf(node, height) {
  * A line chart in `node`.
  *   series: [{label, stroke?, dash?, width?, points?}] (one per y array)
  *   x: {label, unit}, y: {label, unit}; shade: (u) => [{x, lo, hi, fill}] regions to fill.
- * Returns {setData(x, ys), plot}.
+ * Returns {setData(x, ys), plot, destroy()}.
  */
 export function linePlot(node, { title = "", x, y, series, height = 220, shade = null, overlay = null, xTime = false }) {
   const opts = {
@@ -51,6 +51,35 @@ export function linePlot(node, { title = "", x, y, series, height = 220, shade =
     plot,
     setData(xs, ys) {
       plot.setData([xs, ...ys]);
+    },
+    destroy() {
+      ro.disconnect();
+      plot.destroy();
+    },
+  };
+}
+
+/**
+ * A line chart whose series follow the data: `setData(x, ys, labels, y)` draws one series
+ * per label (a walker's joints or motors), rebuilding the chart when the labels or the y
+ * axis ({label, unit}, default the one given here) change. Same options as `linePlot`
+ * without `series`; `points`: draw each sample as a point.
+ */
+export function seriesPlot(node, { points = null, ...opts }) {
+  let current = null, key = null;
+  return {
+    get plot() { return current?.plot ?? null; },
+    setData(xs, ys, labels, y = opts.y) {
+      const k = JSON.stringify([labels, y]);
+      if (k !== key) {
+        current?.destroy();
+        node.replaceChildren();
+        current = linePlot(node, { ...opts, y, series: labels.map((label) => ({ label, points: points ?? undefined })) });
+        key = k;
+      }
+      current.setData(xs, ys);
+      node.dataset.series = String(labels.length);
+      node.dataset.labels = labels.join("|");
     },
   };
 }

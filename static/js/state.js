@@ -1,4 +1,4 @@
-// The scenario: everything needed to reproduce what the page shows (model, gait, terrain,
+// The scenario: everything needed to reproduce what the page shows (model, walker, gait, terrain,
 // simulation, planner and analysis settings). It lives in the URL hash as base64url-encoded JSON, so
 // a link or a reload reproduces it. Exported as a file it is the walk's request: the body of
 // POST /api/simulate tagged `"kind": "simulate"` (the same file the command line runs), and such
@@ -24,6 +24,27 @@ export const GENTLE_TERRAINS = {
                    height_change: [-0.005, 0.005], run_up: 1.0, pit_depth: 1.0 },
 };
 
+/**
+ * The Simulate view's settings for a walker other than the compass (the Walkers tab's pick,
+ * `s.walker`): the controller (passive, joint PD on the motors, or HZD holding `gait`, the
+ * virtual constraint "find a gait" returns) and the start: on the gait (`start: "gait"`, at
+ * its fixed point unless `z0`) or the state `q`, `dq` in the walker's own coordinates.
+ * `q`/`dq`/`target` are null until a walker is picked (then its drawn posture, at rest).
+ */
+export function defaultGeneral() {
+  return {
+    controller: "joint_pd",
+    pd: { target: null, kp: 200, kd: 20, u_max: null },
+    hzd: { kp: 400, kd: 40, u_max: null },
+    gait: null,
+    gaitSource: null,
+    start: "state",
+    z0: null,
+    q: null,
+    dq: null,
+  };
+}
+
 /** The scenario a first visit starts from (the model comes from GET /api/presets). */
 export function defaultScenario() {
   return {
@@ -31,6 +52,7 @@ export function defaultScenario() {
     version: VERSION,
     tab: "design",
     model: { preset: "goswami", parameters: null },
+    walker: null,
     gait: { source: "flat", constraint: null },
     design: { slope: 0, u_max: null, mu: null, min_normal_force: 0 },
     simulate: {
@@ -39,6 +61,7 @@ export function defaultScenario() {
       start: { z0: null, drake: [...PASSIVE] },
       steps: 12,
       job: false,
+      general: defaultGeneral(),
     },
     cycle: { terrain: { kind: "slope", angle: 0.0525 }, controller: "passive" },
     plan: {
@@ -92,6 +115,7 @@ export const REQUEST_KIND = "simulate";
  * at its periodic speed Z* unless `z0` is set); for the passive walker, Drake's state.
  */
 export function simulateRequest(s) {
+  if (s.walker !== null && s.walker !== undefined) return generalRequest(s);
   const sim = s.simulate;
   const body = { model: s.model.parameters ?? s.model.preset, terrain: sim.terrain, steps: sim.steps };
   if (sim.controller.kind === "vhc") {
@@ -102,6 +126,28 @@ export function simulateRequest(s) {
   } else {
     body.controller = { kind: "passive" };
     body.state = { convention: "drake", x: sim.start.drake };
+  }
+  return body;
+}
+
+/** The body of POST /api/simulate for a walker other than the compass (`s.walker`). */
+function generalRequest(s) {
+  const sim = s.simulate, g = sim.general;
+  const body = { model: s.walker, terrain: sim.terrain, steps: sim.steps };
+  if (g.controller === "hzd") {
+    body.controller = { kind: "hzd", constraint: g.gait, kp: g.hzd.kp, kd: g.hzd.kd };
+    if (g.hzd.u_max !== null) body.controller.u_max = g.hzd.u_max;
+  } else if (g.controller === "joint_pd") {
+    body.controller = { kind: "joint_pd", target: g.pd.target, kp: g.pd.kp, kd: g.pd.kd };
+    if (g.pd.u_max !== null) body.controller.u_max = g.pd.u_max;
+  } else {
+    body.controller = { kind: "passive" };
+  }
+  if (g.controller === "hzd" && g.start === "gait") {
+    body.start = { on_constraint: true };
+    if (g.z0 !== null) body.start.z0 = g.z0;
+  } else {
+    body.state = { convention: "seed", q: g.q, dq: g.dq };
   }
   return body;
 }
@@ -127,9 +173,18 @@ export function scenarioFromRequest(data) {
   const s = defaultScenario();
   s.tab = "simulate";
   const model = data.model ?? "goswami";
-  s.model = typeof model === "string" ? { preset: model, parameters: null } : { preset: null, parameters: { ...model } };
   if (data.terrain !== undefined) s.simulate.terrain = data.terrain;
   if (data.steps !== undefined) s.simulate.steps = data.steps;
+  if (!isCompass(model)) {
+    s.walker = model;
+    s.simulate.general = generalFromRequest(data);
+    return s;
+  }
+  if (typeof model === "string") s.model = { preset: model, parameters: null };
+  else {
+    const { kind: _, ...parameters } = model; // the side panel holds the numbers, not the tag
+    s.model = { preset: null, parameters };
+  }
   const c = data.controller ?? { kind: "passive" };
   if (c.kind === "vhc") {
     if (!c.constraint || c.constraints !== undefined || c.cycle !== undefined) {
@@ -145,14 +200,66 @@ export function scenarioFromRequest(data) {
     s.simulate.start = { ...s.simulate.start, z0: data.start.z0 ?? null };
   } else if (c.kind === "passive") {
     if (!data.state || data.state.convention !== "drake" || data.start !== undefined) {
-      throw new Error("state: the page starts a passive walk from Drake's state (convention \"drake\", x)");
+      throw new Error("state: the page starts a passive compass walk from Drake's state (convention \"drake\", x)");
     }
     s.simulate.controller = { ...s.simulate.controller, kind: "passive" };
     s.simulate.start = { ...s.simulate.start, drake: [...data.state.x] };
   } else {
-    throw new Error(`controller.kind: must be "passive" or "vhc", got ${JSON.stringify(c.kind)}`);
+    throw new Error(`controller.kind: a compass walker's must be "passive" or "vhc", got ${JSON.stringify(c.kind)}`);
   }
   return s;
+}
+
+/** The Simulate settings of a general walker's request; what the page cannot hold names its field. */
+function generalFromRequest(data) {
+  const g = defaultGeneral();
+  const c = data.controller ?? { kind: "passive" };
+  const numbers = (v) => Array.isArray(v) && v.every((x) => typeof x === "number");
+  if (!["passive", "joint_pd", "hzd"].includes(c.kind)) {
+    throw new Error(`controller.kind: the page runs "passive", "joint_pd" or "hzd" for this walker, got ${JSON.stringify(c.kind)}`);
+  }
+  g.controller = c.kind;
+  if (c.kind === "joint_pd") {
+    if (!numbers(c.target) || ["kp", "kd", "u_max"].some((k) => c[k] !== undefined && c[k] !== null && typeof c[k] !== "number")) {
+      throw new Error("controller.target: the page holds one target per motor and one kp, kd and u_max for all of them");
+    }
+    g.pd = { target: [...c.target], kp: c.kp ?? g.pd.kp, kd: c.kd ?? g.pd.kd, u_max: c.u_max ?? null };
+  } else if (c.kind === "hzd") {
+    if (!c.constraint || typeof c.constraint !== "object") throw new Error("controller.constraint: an hzd walk needs its gait's constraint");
+    g.gait = c.constraint;
+    g.gaitSource = "the scenario's";
+    g.hzd = { kp: c.kp ?? g.hzd.kp, kd: c.kd ?? g.hzd.kd, u_max: c.u_max ?? null };
+  }
+  if (data.start !== undefined) {
+    if (c.kind !== "hzd" || data.state !== undefined) throw new Error("start: the page starts only an hzd walk on its gait");
+    g.start = "gait";
+    g.z0 = data.start.z0 ?? null;
+  } else {
+    const st = data.state;
+    if (!st || st.convention !== "seed" || !numbers(st.q) || !numbers(st.dq)) {
+      throw new Error("state: the page starts this walker from its own coordinates (convention \"seed\", q, dq)");
+    }
+    g.start = "state";
+    g.q = [...st.q];
+    g.dq = [...st.dq];
+  }
+  return g;
+}
+
+/**
+ * The compass presets' names (GET /api/presets): a `model` naming one, or compass parameters,
+ * is the compass walker of the side panel; any other walker is the Walkers tab's.
+ */
+let compassPresets = new Set(["seed", "goswami", "heavy_hip"]);
+
+export function setCompassPresets(names) {
+  compassPresets = new Set(names);
+}
+
+/** Is a request's `model` the compass walker (a compass preset's name or compass parameters)? */
+export function isCompass(model) {
+  if (typeof model === "string") return compassPresets.has(model);
+  return Boolean(model) && typeof model === "object" && (model.kind === undefined || model.kind === "compass");
 }
 
 /**

@@ -2,13 +2,19 @@
 // mid-stride (links by side, joints, masses with area ∝ mass), and its parameters with units and bounds; edited
 // values are checked and redrawn by the server (POST /api/walkers/describe). Every number
 // and every point drawn comes from the server: gaitcore's kinematics, not the page's.
+// The pick is the page's walker (the scenario's `walker`): a compass preset is the side
+// panel's compass walker (`walker: null`, the side panel follows the pick), any other the
+// walker the Simulate view walks.
 
 import * as api from "./api.js";
-import { el, fmt, setStatus } from "./dom.js";
+import { debounce, el, fmt, setStatus } from "./dom.js";
+import { isCompass } from "./state.js";
 
 /** The 3D view's colours: stance side blue, swing side orange, the body slate. */
 const SIDE_COLORS = { stance: "#1f54c8", swing: "#f58518", body: "#5f5f6e" };
 const UPLOAD = "__urdf__";
+/** The pick of a walker no preset names: compass parameters edited on the left, or an edited form. */
+const EDITED = "__edited__";
 /** Largest URDF sent [bytes]: the server's cap (256 KiB). */
 export const MAX_URDF_BYTES = 256 * 1024;
 
@@ -61,12 +67,14 @@ function setPath(form, path, value) {
 }
 
 export class WalkerPanel extends EventTarget {
-  constructor(root) {
+  /** `store`: the scenario (its `walker`); `model`: the side panel (the compass walker). */
+  constructor(root, store = null, model = null) {
     super();
-    this.root = root;
+    Object.assign(this, { root, store, model });
     this.presets = [];
     this.description = null;
     this.walkerSpec = "rabbit";
+    this._shown = null;
   }
 
   async init() {
@@ -96,10 +104,20 @@ export class WalkerPanel extends EventTarget {
     }
     this.presets = await api.get("/api/walkers");
     for (const p of this.presets) this.pick.append(el("option", { value: p.preset, text: p.preset }));
-    this.pick.append(el("option", { value: UPLOAD, text: "URDF (uploaded)", disabled: true }));
+    this.pick.append(el("option", { value: UPLOAD, text: "URDF (uploaded)", disabled: true }),
+                     el("option", { value: EDITED, text: "edited walker", disabled: true }));
     this.pick.addEventListener("change", () => this.choose(this.pick.value));
     this.file.addEventListener("change", () => this._upload());
-    this.choose("rabbit");
+    if (!this.store) {
+      this.choose("rabbit");
+      return;
+    }
+    // The side panel's compass walker, edited there while it is the page's walker.
+    const follow = debounce(() => this.load(), 300);
+    this.store.addEventListener("changed", (e) => {
+      if (e.detail.source === "model" && this.store.s.walker === null) follow();
+    });
+    await this.load();
   }
 
   /** The walker as a request's `model`. */
@@ -107,11 +125,48 @@ export class WalkerPanel extends EventTarget {
     return this.walkerSpec;
   }
 
+  /** Show the scenario's walker (after start-up, an import, a link or a reset). */
+  async load() {
+    const w = this.store.s.walker;
+    if (w === null || w === undefined) {
+      const m = this.store.s.model;
+      const preset = m.preset && this.presets.find((p) => p.preset === m.preset);
+      const same = preset && (!m.parameters || this.model?.presets.some((p) => p.name === m.preset
+        && Object.entries(p.parameters).every(([k, v]) => m.parameters[k] === v)));
+      if (same) this._pickShown(m.preset, preset, m.preset);
+      else await this._describe({ kind: "compass", ...m.parameters }, "", EDITED, { adopt: false });
+    } else if (typeof w === "string") {
+      const d = this.presets.find((p) => p.preset === w);
+      if (d) this._pickShown(w, d, w);
+      else await this._describe(w, "", EDITED, { adopt: false });
+    } else {
+      await this._describe(w, "", w.kind === "urdf" ? UPLOAD : EDITED, { adopt: false });
+    }
+  }
+
+  /** The user's pick: the page's walker from now on. */
   choose(name) {
     const d = this.presets.find((p) => p.preset === name);
     if (!d) return;
-    this.pick.value = name;
-    this._show(d, name);
+    this._pickShown(name, d, name);
+    this._adopt(name);
+  }
+
+  _pickShown(value, d, spec) {
+    this.pick.value = value;
+    this._show(d, spec);
+  }
+
+  /** Make `spec` the scenario's walker; a compass preset is the side panel's walker. */
+  _adopt(spec) {
+    if (!this.store) return;
+    if (typeof spec === "string" && isCompass(spec)) {
+      if (this.store.s.walker !== null) this.store.update((s) => { s.walker = null; }, { source: "walker" });
+      if (this.model && this.store.s.model.preset !== spec) this.model.choosePreset(spec);
+    } else {
+      this.store.update((s) => { s.walker = spec; }, { source: "walker" });
+    }
+    this.dispatchEvent(new CustomEvent("adopted", { detail: this.description }));
   }
 
   async _upload() {
@@ -125,13 +180,14 @@ export class WalkerPanel extends EventTarget {
     await this._describe({ kind: "urdf", urdf: await file.text() }, `Read ${file.name}.`, UPLOAD);
   }
 
-  async _describe(spec, okText, pick) {
+  async _describe(spec, okText, pick, { adopt = true } = {}) {
     this.root.dataset.busy = "true";
     try {
       const d = await api.post("/api/walkers/describe", { model: spec });
-      if (pick) this.pick.value = pick;
+      this.pick.value = pick || EDITED;
       this._show(d, spec);
       setStatus(this.status, okText, "ok");
+      if (adopt) this._adopt(spec);
     } catch (err) {
       setStatus(this.status, err.message, "error");
     } finally {
