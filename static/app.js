@@ -10,7 +10,9 @@ import { ModelPanel } from "./js/model.js";
 import { OptimizePanel } from "./js/optimize.js";
 import { Planner } from "./js/plan.js";
 import { Simulate } from "./js/simulate.js";
-import { ScenarioLinkError, Store, decodeHash, defaultScenario, exportScenario, parseScenario } from "./js/state.js";
+import {
+  ScenarioLinkError, Store, decodeHash, defaultScenario, exportScenario, parseScenario, setCompassPresets,
+} from "./js/state.js";
 import { VizView } from "./js/viz.js";
 import { WalkerPanel } from "./js/walker.js";
 
@@ -75,6 +77,7 @@ async function applyScenario(store, panels, scenario) {
   panels.cycle.load();
   panels.plan.load();
   panels.analysis.load();
+  await panels.walkers.load();
   selectTab(store, scenario.tab);
 }
 
@@ -89,6 +92,25 @@ function readLink(hash) {
     $("#app-status").dataset.reason = "link";
     return null;
   }
+}
+
+/** The Walkers tab's pick is the page's walker; a gait found for it walks in Simulate. */
+function wireWalkers(store, panels) {
+  const walkers = new WalkerPanel($("#walker-panel"), store, panels.model);
+  const optimize = new OptimizePanel($("#optimize-panel"), walkers);
+  Object.assign(panels, { walkers, optimize });
+  walkers.addEventListener("change", (e) => panels.simulate.setWalker(e.detail));
+  optimize.addEventListener("simulate", async (e) => {
+    const result = e.detail;
+    const model = result.request?.model ?? walkers.spec();
+    if (JSON.stringify(store.s.walker) !== JSON.stringify(model)) {
+      store.update((s) => { s.walker = model; }, { source: "walker" });
+      await walkers.load();
+    }
+    panels.simulate.general.useGait(result.constraint, `found by "find a gait" (${result.walker}, ${result.speed.toFixed(3)} m/s)`);
+    selectTab(store, "simulate");
+    await panels.simulate.run();
+  });
 }
 
 async function main() {
@@ -116,19 +138,18 @@ async function main() {
   const analysis = new Analysis($("#view-analysis"), store, model);
   const panels = { model, designer, simulate, cycle, plan, analysis };
   window.gaitExplorer.panels = panels;
-  simulate.addEventListener("result", (e) => designer.showOrbit(e.detail));
+  simulate.addEventListener("result", (e) => simulate.showsCompass && designer.showOrbit(e.detail));
   analysis.simulate = simulate; // a basin cell walks in Simulate
   await model.init();
+  setCompassPresets(model.presets.map((p) => p.name));
   await Promise.all([viz.init(), designer.init()]);
   simulate.init();
   cycle.init();
   plan.init();
   analysis.init();
-  const walkers = new WalkerPanel($("#walker-panel"));
-  const optimize = new OptimizePanel($("#optimize-panel"), walkers);
-  Object.assign(panels, { walkers, optimize });
-  await walkers.init();
-  optimize.init();
+  wireWalkers(store, panels);
+  await panels.walkers.init();
+  panels.optimize.init();
   wireScenario(store, panels);
   store.writeUrl();
   document.body.dataset.ready = "true";

@@ -158,6 +158,7 @@ export class Simulate extends EventTarget {
     this.compassBox.hidden = general;
     this.general.root.hidden = !general;
     if (general) this.general.setWalker(d);
+    if (!this.result) this._emptyPlots();
   }
 
   /** Empty charts with their axes and series before the first walk. */
@@ -166,6 +167,8 @@ export class Simulate extends EventTarget {
     const joints = general ? jointNames(this.walker) : null;
     this.ratePlot.setData([], general ? joints.map(() => []) : [[], []],
                           general ? joints.map((n, i) => `q̇${i + 1} ${n}`) : COMPASS_RATES);
+    this.anglesFigure.hidden = !general;
+    if (general) this.anglePlot.setData([], joints.map(() => []), joints.map((n, i) => `q${i + 1} ${n}`));
     this.iteratePlot.setData([], [[]], ["θ̇⁺ₖ"]);
     this.torquePlot.setData([], [[]], ["hip torque u"]);
     this.trackingPlot.setData([], [[]], ["y = q2 − φ(q1)"]);
@@ -386,13 +389,26 @@ export class Simulate extends EventTarget {
     this._phaseGeneral(result, names);
   }
 
-  /** Step to step: the stance link's rate just after each foot strike. */
+  /**
+   * Step to step: under the HZD controller the gait's phase rate θ̇⁺ₖ = c q̇ at each step's
+   * start (the server's per-step phase data), else the stance link's rate after each strike.
+   */
   _iteratesGeneral(result, names) {
-    this.iteratesCaption.textContent = `Step to step: the stance rate q̇1⁺ₖ (${names.joints[0]}) just after each foot strike `
-      + "(constant on a limit cycle)";
-    this.iteratePlot.setData(result.steps.map((st) => st.index), [result.steps.map((st) => st.dq_post[0])], ["q̇1⁺ₖ"],
-                             { label: "q̇1⁺ₖ", unit: "rad/s" });
-    this.plots.iterates.dataset.points = String(result.steps.length);
+    const steps = result.steps;
+    const phase = steps.length > 0 && steps.every((st) => st.theta_dot_start !== undefined && st.theta_dot_start !== null);
+    if (phase) {
+      this.iteratesCaption.textContent = "Step to step: the gait's phase rate θ̇⁺ₖ = c q̇ at each step's start "
+        + "(constant on the gait's orbit)";
+      this.iteratePlot.setData(steps.map((st) => st.index), [steps.map((st) => st.theta_dot_start)], ["θ̇⁺ₖ (phase)"],
+                               { label: "θ̇⁺ₖ", unit: "rad/s" });
+    } else {
+      this.iteratesCaption.textContent = `Step to step: the stance rate q̇1⁺ₖ (${names.joints[0]}) just after each foot `
+        + "strike (constant on a limit cycle)";
+      this.iteratePlot.setData(steps.map((st) => st.index), [steps.map((st) => st.dq_post[0])], ["q̇1⁺ₖ"],
+                               { label: "q̇1⁺ₖ", unit: "rad/s" });
+    }
+    this.plots.iterates.dataset.points = String(steps.length);
+    this.plots.iterates.dataset.kind = phase ? "phase" : "rate";
   }
 
   /** The orbit: the stance link's angle against its rate, one curve per step. */

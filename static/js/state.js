@@ -29,12 +29,13 @@ export const GENTLE_TERRAINS = {
  * `s.walker`): the controller (passive, joint PD on the motors, or HZD holding `gait`, the
  * virtual constraint "find a gait" returns) and the start: on the gait (`start: "gait"`, at
  * its fixed point unless `z0`) or the state `q`, `dq` in the walker's own coordinates.
- * `q`/`dq`/`target` are null until a walker is picked (then its drawn posture, at rest).
+ * `q`/`dq` are null until a walker is picked (then its drawn posture, at rest); the PD's
+ * `target` null holds the start's joint angles. Gains default to the API's.
  */
 export function defaultGeneral() {
   return {
     controller: "joint_pd",
-    pd: { target: null, kp: 200, kd: 20, u_max: null },
+    pd: { target: null, kp: 50, kd: 5, u_max: null },
     hzd: { kp: 400, kd: 40, u_max: null },
     gait: null,
     gaitSource: null,
@@ -138,7 +139,8 @@ function generalRequest(s) {
     body.controller = { kind: "hzd", constraint: g.gait, kp: g.hzd.kp, kd: g.hzd.kd };
     if (g.hzd.u_max !== null) body.controller.u_max = g.hzd.u_max;
   } else if (g.controller === "joint_pd") {
-    body.controller = { kind: "joint_pd", target: g.pd.target, kp: g.pd.kp, kd: g.pd.kd };
+    body.controller = { kind: "joint_pd", kp: g.pd.kp, kd: g.pd.kd };
+    if (g.pd.target !== null) body.controller.target = g.pd.target;
     if (g.pd.u_max !== null) body.controller.u_max = g.pd.u_max;
   } else {
     body.controller = { kind: "passive" };
@@ -220,10 +222,10 @@ function generalFromRequest(data) {
   }
   g.controller = c.kind;
   if (c.kind === "joint_pd") {
-    if (!numbers(c.target) || ["kp", "kd", "u_max"].some((k) => c[k] !== undefined && c[k] !== null && typeof c[k] !== "number")) {
+    if ((c.target !== undefined && c.target !== null && !numbers(c.target)) || ["kp", "kd", "u_max"].some((k) => c[k] !== undefined && c[k] !== null && typeof c[k] !== "number")) {
       throw new Error("controller.target: the page holds one target per motor and one kp, kd and u_max for all of them");
     }
-    g.pd = { target: [...c.target], kp: c.kp ?? g.pd.kp, kd: c.kd ?? g.pd.kd, u_max: c.u_max ?? null };
+    g.pd = { target: numbers(c.target) ? [...c.target] : null, kp: c.kp ?? g.pd.kp, kd: c.kd ?? g.pd.kd, u_max: c.u_max ?? null };
   } else if (c.kind === "hzd") {
     if (!c.constraint || typeof c.constraint !== "object") throw new Error("controller.constraint: an hzd walk needs its gait's constraint");
     g.gait = c.constraint;

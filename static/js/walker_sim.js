@@ -36,15 +36,15 @@ export class GeneralSettings extends EventTarget {
       controller: field({ id: "sim-g-controller", label: "Controller", value: "joint_pd",
                           options: [["passive", "passive (no torque)"], ["joint_pd", "joint PD on every motor"],
                                     ["hzd", "HZD: hold the gait"]], onChange: change }),
-      pd_kp: field({ id: "sim-pd-kp", name: "kp", label: "k_p", unit: "N·m/rad", value: 200, min: 0, onChange: change }),
-      pd_kd: field({ id: "sim-pd-kd", name: "kd", label: "k_d", unit: "N·m·s/rad", value: 20, min: 0, onChange: change }),
+      pd_kp: field({ id: "sim-pd-kp", name: "kp", label: "k_p", unit: "N·m/rad", value: 50, min: 0, onChange: change }),
+      pd_kd: field({ id: "sim-pd-kd", name: "kd", label: "k_d", unit: "N·m·s/rad", value: 5, min: 0, onChange: change }),
       pd_u_max: field({ id: "sim-pd-umax", name: "u_max", label: "Torque limit", unit: "N·m", value: "", optional: true,
                         hint: "every motor; empty: none", onChange: change }),
       hzd_kp: field({ id: "sim-hzd-kp", name: "kp", label: "k_p", unit: "1/s²", value: 400, min: 0,
                       hint: "ÿ = −k_p y − k_d ẏ", onChange: change }),
       hzd_kd: field({ id: "sim-hzd-kd", name: "kd", label: "k_d", unit: "1/s", value: 40, min: 0, onChange: change }),
       hzd_u_max: field({ id: "sim-hzd-umax", name: "u_max", label: "Torque limit", unit: "N·m", value: "", optional: true,
-                         hint: "every motor; empty: none", onChange: change }),
+                         hint: "every motor; empty: the walker's own limits", onChange: change }),
       start: field({ id: "sim-g-start", label: "Start", value: "state",
                      options: [["gait", "on the gait"], ["state", "from the state below"]], onChange: change }),
       z0: field({ id: "sim-g-z0", name: "z0", label: "Entry speed θ̇0²", unit: "rad²/s²", value: "", optional: true,
@@ -55,7 +55,8 @@ export class GeneralSettings extends EventTarget {
     this.target = [];
     this.pdFields = el("div", { class: "field-grid" }, this.f.pd_kp.root, this.f.pd_kd.root, this.f.pd_u_max.root);
     this.targetGrid = el("div", { class: "field-grid", id: "sim-targets" });
-    this.pdBox = el("div", {}, this.pdFields, el("h4", { text: "Targets (one per motor)" }), this.targetGrid);
+    this.pdBox = el("div", {}, this.pdFields,
+      el("h4", { text: "Targets, one per motor (all empty: hold the start's joint angles)" }), this.targetGrid);
     this.gaitText = el("p", { class: "hint", id: "sim-gait" });
     this.gaitStatus = el("p", { class: "status", id: "sim-gait-status", role: "status", hidden: true });
     this.paste = el("textarea", { id: "sim-gait-json", rows: 4, class: "mono", "aria-label": "gait constraint (JSON)",
@@ -83,18 +84,19 @@ export class GeneralSettings extends EventTarget {
   setWalker(d) {
     const same = this.description && this.description.name === d.name && this.description.n === d.n
       && JSON.stringify(this.description.joints) === JSON.stringify(d.joints);
-    this.description = d;
     const g = this.store.s.simulate.general;
     const m = d.actuated.length;
-    const actuatedJoints = d.joints.map((j, i) => [j, i]).filter(([j]) => j.actuated).map(([, i]) => i);
-    const fits = (v, n) => Array.isArray(v) && v.length === n && v.every(Number.isFinite);
+    const fits = (v, n) => Array.isArray(v) && v.length === n;
+    const first = this.description === null; // a restored scenario's numbers stand as saved
     const gaitFits = g.gait === null || (g.gait.c?.length === d.n && g.gait.H0?.length === m);
-    if (!same || !fits(g.q, d.n) || !fits(g.dq, d.n) || !fits(g.pd.target, m) || !gaitFits) {
+    const targetFits = g.pd.target === null || fits(g.pd.target, m);
+    if ((!same && !first) || !fits(g.q, d.n) || !fits(g.dq, d.n) || !targetFits || !gaitFits) {
       this.store.update((s) => {
         const gg = s.simulate.general;
-        if (!fits(gg.q, d.n) || !same) gg.q = [...d.posture];
-        if (!fits(gg.dq, d.n) || !same) gg.dq = d.posture.map(() => 0);
-        if (!fits(gg.pd.target, m) || !same) gg.pd.target = actuatedJoints.map((i) => d.posture[i]);
+        const fresh = !same && !first;
+        if (!fits(gg.q, d.n) || fresh) gg.q = [...d.posture];
+        if (!fits(gg.dq, d.n) || fresh) gg.dq = d.posture.map(() => 0);
+        if (!targetFits || fresh) gg.pd.target = null;
         if (!gaitFits) {
           gg.gait = null;
           if (gg.controller === "hzd") gg.controller = "joint_pd";
@@ -102,6 +104,7 @@ export class GeneralSettings extends EventTarget {
         }
       }, { source: "simulate" });
     }
+    this.description = d;
     const names = jointNames(d);
     this.q = names.map((name, i) => field({ id: `sim-q-${i}`, name: `q${i}`, label: `q${i + 1} ${name}`, unit: "rad",
                                             hint: i === 0 ? "the stance link, absolute" : "relative to its parent",
@@ -109,7 +112,7 @@ export class GeneralSettings extends EventTarget {
     this.dq = names.map((name, i) => field({ id: `sim-dq-${i}`, name: `dq${i}`, label: `q̇${i + 1} ${name}`, unit: "rad/s",
                                              onChange: () => this.read() }));
     this.target = d.actuated.map((name, j) => field({ id: `sim-target-${j}`, name: `target${j}`, label: `${name} target`,
-                                                      unit: "rad", onChange: () => this.read() }));
+                                                      unit: "rad", optional: true, onChange: () => this.read() }));
     this.stateGrid.replaceChildren(el("span", { class: "hint", text: "angle" }), el("span", { class: "hint", text: "rate" }),
       ...this.q.flatMap((f, i) => [f.root, this.dq[i].root]));
     this.targetGrid.replaceChildren(...this.target.map((f) => f.root));
@@ -155,7 +158,8 @@ export class GeneralSettings extends EventTarget {
     this.store.update((s) => {
       const g = s.simulate.general;
       g.controller = f.controller.input.value;
-      g.pd = { target: this.target.map((x) => x.value()), kp: f.pd_kp.value(), kd: f.pd_kd.value(), u_max: f.pd_u_max.value() };
+      const target = this.target.map((x) => x.value());
+      g.pd = { target: target.every((v) => v === null) ? null : target.map((v) => v ?? NaN), kp: f.pd_kp.value(), kd: f.pd_kd.value(), u_max: f.pd_u_max.value() };
       g.hzd = { kp: f.hzd_kp.value(), kd: f.hzd_kd.value(), u_max: f.hzd_u_max.value() };
       g.start = f.start.input.value;
       g.z0 = f.z0.value();

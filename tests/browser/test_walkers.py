@@ -1,6 +1,7 @@
-"""The Walkers tab: pick RABBIT, see it drawn to scale with its parameters, find a gait
-for a target speed with progress shown, and read the result; a hostile URDF is refused
-with the server's reason."""
+"""The Walkers tab: it opens on the page's walker (the side panel's compass preset), pick
+RABBIT, see it drawn to scale with its parameters, find a gait for a target speed with
+progress shown, and read the result; a hostile URDF is refused with the server's reason
+(and the page keeps its walker)."""
 
 import pytest
 
@@ -19,7 +20,8 @@ def test_pick_rabbit_and_find_a_gait(browser, server, tmp_path):
     page, rec = open_page(browser, server, settle=False)
     try:
         page.click("#tab-walkers")
-        page.wait_for_selector("#walker-canvas[data-walker=rabbit]")
+        # The page's walker: the side panel's compass preset until another is picked.
+        page.wait_for_selector("#walker-canvas[data-walker=goswami]")
         page.select_option("#walker-pick", "three_link")
         page.wait_for_selector("#walker-canvas[data-walker=three_link]")
         page.select_option("#walker-pick", "rabbit")

@@ -14,8 +14,9 @@ from pathlib import Path
 
 import pytest
 
-from gaitcore import hzd_gait, on_constraint_state
+from gaitcore import hzd_gait, on_constraint_state, walker_preset
 from server.api.schemas.constraint import constraint_dict
+from server.api.schemas.walker_description import posture
 from server.cli.main import main as cli_main
 from server.compute.recipes import OnConstraintStart
 
@@ -30,6 +31,10 @@ PAGE_EDITS = {
                "s.simulate.terrain = { kind: 'slope', angle: 0.0525 };",
     "parameters": "s.gait = { source: 'custom', constraint: CONSTRAINT }; s.simulate.steps = 3;"
                   "s.model = { preset: null, parameters: PARAMETERS }; s.simulate.start.z0 = 1.1;",
+    # A walker picked in the Walkers tab: RABBIT from its drawn posture under joint PD.
+    "rabbit": "s.walker = 'rabbit'; s.simulate.steps = 2; s.simulate.terrain = { kind: 'flat' };"
+              "Object.assign(s.simulate.general, { controller: 'joint_pd', q: RABBIT_Q,"
+              " dq: RABBIT_Q.map(() => 0) });",
 }
 
 
@@ -54,8 +59,10 @@ def exported(tmp_path: Path, case: str) -> dict:
     constraint = constraint_dict(hzd_gait("flat").constraint)
     parameters = {"leg_mass": 5.0, "leg_length": 1.0, "leg_com_from_foot": 0.5,
                   "leg_inertia": 0.01, "hip_mass": 10.0, "gravity": 9.81}
+    rabbit_q = posture(walker_preset("rabbit"))[0].tolist()
     script = (f"const CONSTRAINT = {json.dumps(constraint)};"
               f"const PARAMETERS = {json.dumps(parameters)};"
+              f"const RABBIT_Q = {json.dumps(rabbit_q)};"
               f"const s = st.defaultScenario(); {PAGE_EDITS[case]} return st.exportScenario(s);")
     return run_state_js(tmp_path, script)
 

@@ -1,0 +1,184 @@
+"""Any walker in the explorer, RABBIT end to end: pick it in the Walkers tab, find a gait,
+"Simulate this gait", watch it walk in the 3D view, read its plots, export the scenario and
+get the same walk from the API, restore the walker from a link; a bad start is refused
+beside the field it names.
+
+- The Simulate tab walks the Walkers tab's pick: RABBIT's five coordinates and four motors
+  are fields labelled by their joints, with units; its controllers are passive, joint PD and
+  HZD (no VHC, the compass gait's).
+- "Simulate this gait" holds the optimum's constraint with the HZD controller, started on
+  the gait, and walks it: the walk plays in the page's 3D view (its pixels change between
+  frames) and the plots carry five joint angles, four torques, four tracking errors, the
+  ground reaction and friction ratio, the gait's phase rate step to step and the orbit.
+- The exported file is the request: posted to POST /api/simulate it answers the same walk
+  (the same steps and samples: one deterministic simulation of one request).
+"""
+
+from __future__ import annotations
+
+import io
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from tests.ui_helpers import chromium, open_page, scenario, scenario_url, scene_box, shot, wait_for
+from tests.viz_helpers import hue_counts
+
+if chromium() is None:
+    pytest.skip("Debian chromium is not installed (apt-get install chromium)",
+                allow_module_level=True)
+playwright = pytest.importorskip("playwright.sync_api")
+
+RABBIT_JOINTS = 5
+RABBIT_MOTORS = 4
+
+
+def _scene(page) -> np.ndarray:
+    """The 3D view's uncovered scene as RGB pixels."""
+    from PIL import Image
+
+    png = page.locator("#viz-frame").screenshot()
+    x0, y0, x1, y1 = scene_box(page)
+    return np.asarray(Image.open(io.BytesIO(png)).convert("RGB"))[y0:y1, x0:x1]
+
+
+def _find_a_fast_gait(page) -> dict:
+    """Find a gait for RABBIT with the search's cheapest settings that still reach the
+    optimum (few phase samples, a low degree); returns the result the page shows."""
+    page.click("#tab-walkers")
+    page.select_option("#walker-pick", "rabbit")
+    page.wait_for_selector("#walker-canvas[data-walker=rabbit]")
+    page.click("#opt-search summary")
+    page.fill("#opt-num", "21")
+    page.fill("#opt-degree", "4")
+    page.click("#opt-run")
+    page.wait_for_selector("#optimize-panel:not([data-state=running])", timeout=600_000)
+    assert page.get_attribute("#optimize-panel", "data-state") == "optimal", \
+        page.text_content("#opt-status")
+    return page.evaluate("window.gaitExplorer.panels.optimize.result")
+
+
+def test_rabbit_from_a_found_gait_to_its_walk_plots_and_export(browser, server, tmp_path):
+    page, rec = open_page(browser, server)
+    try:
+        # The Simulate tab follows the pick: RABBIT's coordinates, its motors, its controllers.
+        page.click("#tab-simulate")
+        page.select_option("#sim-terrain-kind", "flat")
+        gait = _find_a_fast_gait(page)
+        body = rec.posted("/api/gaits/optimize")[-1]
+        assert body["model"] == "rabbit" and body["num"] == 21 and body["degree"] == 4
+        assert len(gait["constraint"]["H0"]) == RABBIT_MOTORS
+        assert page.is_visible("#opt-simulate")
+        shot(page, "any_walker_gait_found_1280.png")
+
+        before = len(rec.posted("/api/simulate"))
+        page.click("#opt-simulate")
+        page.wait_for_selector("#view-simulate[data-state=steps_done]", timeout=300_000)
+        sent = rec.posted("/api/simulate")[before:]
+        assert len(sent) == 1
+        request = sent[0]
+        # The optimum's constraint as it came, held by the HZD controller, started on it.
+        assert request["model"] == "rabbit"
+        assert request["controller"]["kind"] == "hzd"
+        assert request["controller"]["constraint"] == gait["constraint"]
+        assert request["start"] == {"on_constraint": True}
+        assert page.get_attribute("#view-simulate", "data-walker") == "rabbit"
+        assert "rabbit" in page.text_content("#sim-walker")
+        options = page.eval_on_selector_all("#sim-g-controller option",
+                                            "os => os.map(o => o.value)")
+        assert options == ["passive", "joint_pd", "hzd"]
+        assert not page.is_visible("#sim-controller")  # the compass's (VHC) controls
+        labels = [page.text_content(f"label[for=sim-q-{i}]") for i in range(RABBIT_JOINTS)]
+        assert all("[rad]" in t for t in labels), labels
+
+        # It walks in the page's 3D view: the walk shown is this one and the scene moves.
+        result = page.evaluate("window.gaitExplorer.panels.simulate.result")
+        page.wait_for_selector(f"#viz-panel[data-shown='{result['result_id']}']")
+        page.locator("#viz-frame").scroll_into_view_if_needed()
+        wait_for(lambda: hue_counts(page.locator("#viz-frame").screenshot(),
+                                    scene_box(page))["stance"] > 150,
+                 timeout=120, what="the walker in the 3D view")
+        first = _scene(page)
+        wait_for(lambda: np.any(_scene(page) != first), timeout=60,
+                 what="the 3D view's next frame")
+        shot(page, "any_walker_rabbit_walks_1280.png")
+
+        # Plots: every joint, every motor and every output, labelled by name.
+        names = result["walker"]
+        assert len(names["joints"]) == RABBIT_JOINTS and len(names["motors"]) == RABBIT_MOTORS
+        assert page.get_attribute("#plot-angles", "data-series") == str(RABBIT_JOINTS)
+        assert page.get_attribute("#plot-torque", "data-series") == str(RABBIT_MOTORS)
+        assert page.get_attribute("#plot-tracking", "data-series") == str(RABBIT_MOTORS)
+        for motor in names["motors"]:
+            assert motor in page.get_attribute("#plot-torque", "data-labels")
+        for joint in names["joints"]:
+            assert joint in page.get_attribute("#plot-angles", "data-labels")
+        n = len(result["trajectory"]["t"])
+        assert page.get_attribute("#plot-reaction", "data-points") == str(n)
+        assert page.get_attribute("#plot-tracking", "data-points") == str(n)
+        assert int(page.get_attribute("#plot-friction", "data-points")) > 0
+        # Step to step: the gait's phase rate at each step's start, one point a step.
+        assert page.get_attribute("#plot-iterates", "data-kind") == "phase"
+        assert page.get_attribute("#plot-iterates", "data-points") == str(len(result["steps"]))
+        assert int(page.get_attribute("#plot-phase canvas", "data-points")) == n
+        page.locator("#plot-angles").scroll_into_view_if_needed()
+        shot(page, "any_walker_rabbit_plots_1280.png")
+
+        # The exported scenario is the request: posted, the same walk.
+        with page.expect_download() as dl:
+            page.click("#scenario-export")
+        exported = json.loads(Path(dl.value.path()).read_text(encoding="utf-8"))
+        assert exported["kind"] == "simulate"
+        posted = {k: v for k, v in exported.items() if k != "kind"}
+        assert posted == request
+        status, again = server.post("/api/simulate", posted)
+        assert status == 200, again
+        for key in ("status", "steps", "trajectory", "walker", "final"):
+            assert again[key] == result[key], key
+
+        # A link restores the walker and its gait.
+        link = scenario_url(server, scenario(page))
+        other, _ = open_page(browser, server, url=link, settle=False)
+        try:
+            other.wait_for_selector("#view-simulate[data-walker=rabbit]", timeout=60_000)
+            assert other.get_attribute("#sim-gait", "data-gait") == "yes"
+            assert other.evaluate("JSON.stringify(window.gaitExplorer.panels.simulate.request())") \
+                == json.dumps(request, separators=(",", ":"))
+        finally:
+            other.close()
+    finally:
+        page.close()
+    assert rec.errors == [], rec.errors
+
+
+
+def test_a_bad_start_is_named_beside_its_field_and_a_compass_preset_is_the_compass(
+        browser, server):
+    page, rec = open_page(browser, server)
+    try:
+        page.click("#tab-walkers")
+        page.select_option("#walker-pick", "three_link")
+        page.wait_for_selector("#view-simulate[data-walker=three_link]")
+        page.click("#tab-simulate")
+        page.select_option("#sim-g-controller", "joint_pd")
+        page.fill("#sim-q-1", "1e9")  # beyond any angle the API takes
+        page.click("#sim-run")
+        page.wait_for_selector("#sim-q-1-error:not([hidden])", timeout=60_000)
+        assert page.get_attribute("#view-simulate", "data-state") == "error"
+        assert page.text_content("#sim-q-1-error")
+        assert page.is_visible("#sim-run")  # the page goes on
+        shot(page, "any_walker_bad_start_1280.png")
+
+        # Back to a compass preset: the side panel's walker and today's controls.
+        page.click("#tab-walkers")
+        page.select_option("#walker-pick", "heavy_hip")
+        page.wait_for_selector("#view-simulate[data-walker-kind=compass]")
+        assert scenario(page)["walker"] is None
+        assert page.input_value("#model-preset") == "heavy_hip"
+        page.click("#tab-simulate")
+        assert page.is_visible("#sim-controller") and not page.is_visible("#sim-general")
+    finally:
+        page.close()
+    assert [e for e in rec.errors if "status of 422" not in e] == [], rec.errors
