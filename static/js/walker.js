@@ -148,8 +148,8 @@ export class WalkerPanel extends EventTarget {
   choose(name) {
     const d = this.presets.find((p) => p.preset === name);
     if (!d) return;
-    this._pickShown(name, d, name);
     this._adopt(name);
+    this._pickShown(name, d, name);
   }
 
   _pickShown(value, d, spec) {
@@ -157,16 +157,19 @@ export class WalkerPanel extends EventTarget {
     this._show(d, spec);
   }
 
-  /** Make `spec` the scenario's walker; a compass preset is the side panel's walker. */
+  /** Make `spec` the scenario's walker (before it is shown: the "change" event's listeners
+   * read the scenario); a compass preset is the side panel's walker. */
   _adopt(spec) {
     if (!this.store) return;
     if (typeof spec === "string" && isCompass(spec)) {
       if (this.store.s.walker !== null) this.store.update((s) => { s.walker = null; }, { source: "walker" });
-      if (this.model && this.store.s.model.preset !== spec) this.model.choosePreset(spec);
+      if (this.model && this.store.s.model.preset !== spec) {
+        this.model.presetField.input.value = spec; // as if picked on the left
+        this.model.choosePreset(spec);
+      }
     } else {
       this.store.update((s) => { s.walker = spec; }, { source: "walker" });
     }
-    this.dispatchEvent(new CustomEvent("adopted", { detail: this.description }));
   }
 
   async _upload() {
@@ -185,9 +188,9 @@ export class WalkerPanel extends EventTarget {
     try {
       const d = await api.post("/api/walkers/describe", { model: spec });
       this.pick.value = pick || EDITED;
+      if (adopt) this._adopt(spec);
       this._show(d, spec);
       setStatus(this.status, okText, "ok");
-      if (adopt) this._adopt(spec);
     } catch (err) {
       setStatus(this.status, err.message, "error");
     } finally {
