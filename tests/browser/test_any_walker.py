@@ -160,7 +160,7 @@ def test_a_bad_start_is_named_beside_its_field_and_a_compass_preset_is_the_compa
     try:
         page.click("#tab-walkers")
         page.select_option("#walker-pick", "three_link")
-        page.wait_for_selector("#view-simulate[data-walker=three_link]")
+        page.wait_for_selector("#view-simulate[data-walker=three_link]", state="attached")
         page.click("#tab-simulate")
         page.select_option("#sim-g-controller", "joint_pd")
         page.fill("#sim-q-1", "1e9")  # beyond any angle the API takes
@@ -174,7 +174,7 @@ def test_a_bad_start_is_named_beside_its_field_and_a_compass_preset_is_the_compa
         # Back to a compass preset: the side panel's walker and today's controls.
         page.click("#tab-walkers")
         page.select_option("#walker-pick", "heavy_hip")
-        page.wait_for_selector("#view-simulate[data-walker-kind=compass]")
+        page.wait_for_selector("#view-simulate[data-walker-kind=compass]", state="attached")
         assert scenario(page)["walker"] is None
         assert page.input_value("#model-preset") == "heavy_hip"
         page.click("#tab-simulate")
