@@ -182,3 +182,54 @@ def test_a_bad_start_is_named_beside_its_field_and_a_compass_preset_is_the_compa
     finally:
         page.close()
     assert [e for e in rec.errors if "status of 422" not in e] == [], rec.errors
+
+
+@pytest.fixture(scope="module")
+def rabbit_gait(server) -> dict:
+    """A RABBIT gait from the API itself (the same fast search as above), for a walk that
+    needs one but is not about finding it."""
+    status, job = server.post("/api/gaits/optimize", {"model": "rabbit", "num": 21, "degree": 4})
+    assert status == 202, job
+    info = wait_for(lambda: (lambda j: j if j["status"] in ("succeeded", "failed", "cancelled")
+                             else None)(server.get(f"/api/jobs/{job['id']}")),
+                    timeout=600, what="the gait search")
+    assert info["status"] == "succeeded", info
+    result = server.get(f"/api/results/{info['result_id']}.json")
+    assert result["status"] == "optimal", result["reason"]
+    return result
+
+
+def test_a_cancelled_rabbit_walk_keeps_what_it_walked(browser, server, rabbit_gait):
+    s = {"format": "gait-explorer/scenario", "version": 1, "tab": "simulate", "walker": "rabbit",
+         "simulate": {"terrain": {"generator": "flat", "ground_height": 0.0}, "steps": 10000,
+                      "controller": {"kind": "vhc", "kp": 2500, "kd": 100, "u_max": None},
+                      "start": {"z0": None, "drake": [-0.2, 0.3, 1.1, 0.4]}, "job": False,
+                      "general": {"controller": "hzd", "gait": rabbit_gait["constraint"],
+                                  "gaitSource": "the API's", "start": "gait", "z0": None,
+                                  "hzd": {"kp": 400, "kd": 40, "u_max": None},
+                                  "pd": {"target": None, "kp": 50, "kd": 5, "u_max": None},
+                                  "q": None, "dq": None}}}
+    page, rec = open_page(browser, server, url=scenario_url(server, s), settle=False)
+    try:
+        page.wait_for_selector("#view-simulate[data-walker=rabbit]", timeout=60_000)
+        page.click("#sim-run")
+        page.wait_for_selector("#view-simulate .job[data-status=running]", timeout=120_000)
+        page.wait_for_function("""() => /: [1-9]\\d* \\/ 10000 steps/.test(
+            document.querySelector('#view-simulate .job-text').textContent)""",
+                               timeout=300_000)
+        page.click("#view-simulate .job button")
+        page.wait_for_selector("#view-simulate[data-state=cancelled]", timeout=300_000)
+        body = rec.posted("/api/jobs/simulate")[-1]
+        assert body["model"] == "rabbit" and body["controller"]["kind"] == "hzd"
+        result = page.evaluate("window.gaitExplorer.panels.simulate.result")
+        k = len(result["steps"])
+        assert result["status"] == "stopped" and 1 <= k < 10000
+        assert f"Cancelled after {k} step" in page.text_content("#sim-status")
+        assert page.get_attribute("#plot-angles", "data-series") == str(RABBIT_JOINTS)
+        assert page.get_attribute("#plot-torque", "data-series") == str(RABBIT_MOTORS)
+        assert page.get_attribute("#plot-iterates", "data-points") == str(k)
+        page.wait_for_selector(f"#viz-panel[data-shown='{result['result_id']}']", timeout=120_000)
+        shot(page, "any_walker_rabbit_cancelled_1280.png")
+    finally:
+        page.close()
+    assert rec.errors == [], rec.errors
