@@ -94,6 +94,9 @@ def test_an_exported_scenario_is_a_request_the_api_and_the_cli_answer_alike(
     assert rest["request"] == body  # the result reproduces itself
     if case == "vhc":
         assert rest["ok"] and len(rest["steps"]) == 6  # the gait walks the blocks
+    if case == "rabbit":  # the picked walker is the request's, in its own five coordinates
+        assert body["model"] == "rabbit" and body["state"]["convention"] == "seed"
+        assert rest["walker"]["name"] == "rabbit" and len(rest["trajectory"]["q"][0]) == 5
 
 
 @pytest.mark.parametrize("case", list(PAGE_EDITS))
