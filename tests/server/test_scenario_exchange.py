@@ -14,8 +14,9 @@ from pathlib import Path
 
 import pytest
 
-from gaitcore import hzd_gait, on_constraint_state
+from gaitcore import hzd_gait, on_constraint_state, walker_preset
 from server.api.schemas.constraint import constraint_dict
+from server.api.schemas.walker_description import posture
 from server.cli.main import main as cli_main
 from server.compute.recipes import OnConstraintStart
 
@@ -30,6 +31,10 @@ PAGE_EDITS = {
                "s.simulate.terrain = { kind: 'slope', angle: 0.0525 };",
     "parameters": "s.gait = { source: 'custom', constraint: CONSTRAINT }; s.simulate.steps = 3;"
                   "s.model = { preset: null, parameters: PARAMETERS }; s.simulate.start.z0 = 1.1;",
+    # A walker picked in the Walkers tab: RABBIT from its drawn posture under joint PD.
+    "rabbit": "s.walker = 'rabbit'; s.simulate.steps = 2; s.simulate.terrain = { kind: 'flat' };"
+              "Object.assign(s.simulate.general, { controller: 'joint_pd', q: RABBIT_Q,"
+              " dq: RABBIT_Q.map(() => 0) });",
 }
 
 
@@ -54,8 +59,10 @@ def exported(tmp_path: Path, case: str) -> dict:
     constraint = constraint_dict(hzd_gait("flat").constraint)
     parameters = {"leg_mass": 5.0, "leg_length": 1.0, "leg_com_from_foot": 0.5,
                   "leg_inertia": 0.01, "hip_mass": 10.0, "gravity": 9.81}
+    rabbit_q = posture(walker_preset("rabbit"))[0].tolist()
     script = (f"const CONSTRAINT = {json.dumps(constraint)};"
               f"const PARAMETERS = {json.dumps(parameters)};"
+              f"const RABBIT_Q = {json.dumps(rabbit_q)};"
               f"const s = st.defaultScenario(); {PAGE_EDITS[case]} return st.exportScenario(s);")
     return run_state_js(tmp_path, script)
 
@@ -87,6 +94,9 @@ def test_an_exported_scenario_is_a_request_the_api_and_the_cli_answer_alike(
     assert rest["request"] == body  # the result reproduces itself
     if case == "vhc":
         assert rest["ok"] and len(rest["steps"]) == 6  # the gait walks the blocks
+    if case == "rabbit":  # the picked walker is the request's, in its own five coordinates
+        assert body["model"] == "rabbit" and body["state"]["convention"] == "seed"
+        assert rest["walker"]["name"] == "rabbit" and len(rest["trajectory"]["q"][0]) == 5
 
 
 @pytest.mark.parametrize("case", list(PAGE_EDITS))
