@@ -125,6 +125,7 @@ async function main() {
   plan.init();
   analysis.init();
   const walkers = new WalkerPanel($("#walker-panel"));
+  plan.useWalkers(walkers); // Plan plans for the walker picked in Walkers
   const optimize = new OptimizePanel($("#optimize-panel"), walkers);
   Object.assign(panels, { walkers, optimize });
   await walkers.init();

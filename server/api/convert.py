@@ -27,7 +27,7 @@ from typing import Any
 
 import numpy as np
 
-from gaitcore import CompassGait, LimitCycle, Simulation, Terrain, to_drake
+from gaitcore import CompassGait, LimitCycle, Simulation, Terrain, Walker, to_drake
 from server.api.schemas.dynamics import DynamicsResult
 from server.api.schemas.limit_cycle import LimitCycleResult
 from server.api.schemas.simulate import SimulateResult
@@ -40,7 +40,7 @@ class WalkContext:
     or ``samples`` — a :data:`TRAJECTORY_COLUMNS` table — when the result's own table is
     something else, as a limit cycle's eigenvalues are)."""
 
-    model: CompassGait
+    model: CompassGait | Walker
     terrain: Terrain
     footholds: np.ndarray | None = None
     samples: np.ndarray | None = None

@@ -26,10 +26,11 @@ from typing import Any
 
 from pydantic import BaseModel, ValidationError
 
-from gaitcore import COSTS, PLANNERS, PrimitiveLibrary, build_library
-from server.api.schemas.common import PRESETS, build_model
-from server.api.schemas.library import LibraryRequest
+from gaitcore import COSTS, PLANNERS, WALKERS, PrimitiveLibrary, build_library, build_walker_library
+from server.api.schemas.common import PRESETS
+from server.api.schemas.library import LibraryRequest, compass_of
 from server.api.schemas.plan import ExecuteRequest, PlanRequest
+from server.api.schemas.walker import build_walker
 from server.cli import scenario as sc
 from server.cli.output import ProgressBar, output_format, status, to_json, write
 from server.compute.tasks import planning
@@ -37,6 +38,8 @@ from server.compute.tasks import planning
 #: ``--spec`` fields a flag overrides, by flag name.
 SPEC_FLAGS = ("step_lengths", "height_changes", "slope_end", "touchdown_descent", "u_max",
               "mu", "min_normal_force", "grid")
+#: Those a general walker's walker_spec has too.
+WALKER_SPEC_FLAGS = ("step_lengths", "height_changes", "mu", "min_normal_force", "grid")
 
 
 def validated(cls: type[BaseModel], raw: dict[str, Any]) -> Any:
@@ -49,19 +52,30 @@ def validated(cls: type[BaseModel], raw: dict[str, Any]) -> Any:
 
 # -- library build -----------------------------------------------------------------------
 def library_request(args: argparse.Namespace) -> LibraryRequest:
-    """The ``--spec`` body (or an empty one) with the flags applied."""
+    """The ``--spec`` body (or an empty one) with the flags applied: to ``spec`` for a
+    compass gait, to ``walker_spec`` (those it has) for any other walker."""
     raw = sc.read_json(args.spec, "--spec") if args.spec is not None else {}
     if not isinstance(raw, dict):
         raise sc.fail("spec", "must be a JSON object (the body of POST /api/libraries)")
-    given = raw.get("spec")
+    if getattr(args, "model", None) is not None:
+        raw["model"] = args.model
+    model = raw.get("model", "heavy_hip")
+    compass = (model in PRESETS if isinstance(model, str)
+               else isinstance(model, dict) and model.get("kind", "compass") == "compass")
+    key = "spec" if compass else "walker_spec"
+    given = raw.get(key)
     spec: dict[str, Any] = dict(given) if isinstance(given, dict) else {}
-    spec = {**spec, **{k: getattr(args, k) for k in SPEC_FLAGS if getattr(args, k) is not None}}
+    flags = {k: getattr(args, k) for k in SPEC_FLAGS if getattr(args, k) is not None}
+    if not compass:
+        other = sorted(set(flags) - set(WALKER_SPEC_FLAGS)) + (["shape"] if args.shape else [])
+        if other:
+            raise sc.fail(other[0], f"is a compass gait's library field; walker {model!r} "
+                                    "takes the walker_spec of the --spec file")
+    spec = {**spec, **flags}
     if args.shape:
         spec["shapes"] = [list(s) for s in args.shape]
     if spec:
-        raw["spec"] = spec
-    if getattr(args, "model", None) is not None:
-        raw["model"] = args.model
+        raw[key] = spec
     req = validated(LibraryRequest, raw)
     if req.time_limit is not None:
         raise sc.fail("time_limit", "a job's wall-clock limit on the server; the command "
@@ -71,12 +85,24 @@ def library_request(args: argparse.Namespace) -> LibraryRequest:
 
 def built_library(req: LibraryRequest, workers: int | None,
                   progress: ProgressBar | None) -> PrimitiveLibrary:
-    """gaitcore.build_library for the request (in ``workers`` processes)."""
+    """gaitcore.build_library for a compass gait, gaitcore.build_walker_library for any
+    other walker (in ``workers`` processes)."""
+    compass = compass_of(req.model)
+    if compass is not None:
+        try:
+            return build_library(compass, req.compass_spec(), workers=workers,
+                                 progress=progress)
+        except ValueError as exc:
+            raise sc.fail("spec", str(exc)) from exc
     try:
-        spec = req.spec.build()
-        return build_library(build_model(req.model), spec, workers=workers, progress=progress)
+        walker = build_walker(req.model)
     except ValueError as exc:
-        raise sc.fail("spec", str(exc)) from exc
+        raise sc.fail("model", str(exc)) from exc
+    try:
+        return build_walker_library(walker, req.general_spec(), workers=workers,
+                                    progress=progress)
+    except ValueError as exc:
+        raise sc.fail("walker_spec", str(exc)) from exc
 
 
 def cmd_library_build(args: argparse.Namespace) -> int:
@@ -150,6 +176,13 @@ def cmd_plan(args: argparse.Namespace) -> int:
         except ValueError as exc:
             raise sc.fail("terrain", str(exc)) from exc
         name = Path(args.library).stem if args.library is not None else "built"
+        if req.model is not None:
+            try:
+                mismatch = planning.run_library_walker(path, req.model)
+            except ValueError as exc:
+                raise sc.fail("model", str(exc)) from exc
+            if mismatch is not None:
+                raise sc.fail("model", mismatch)
         common = (path, name, terrain, req.start.recipe(), req.goal)
         if isinstance(req, ExecuteRequest):
             out = planning.run_execute(*common, req.execute_options(), "cli")
@@ -181,8 +214,9 @@ def add_commands(sub: argparse._SubParsersAction, epilog: str) -> None:
                    '{"model": …, "spec": {step_lengths, height_changes, slope_end, '
                    "touchdown_descent, shapes, u_max, mu, min_normal_force, grid, "
                    'min_step_length, pairs}} (examples/scenarios/blocks_library.json)')
-    g.add_argument("--model", metavar="NAME", help=f"walker preset: {', '.join(PRESETS)} "
-                   "(default: heavy_hip, the planning walker)")
+    g.add_argument("--model", metavar="NAME", help=f"walker preset: {', '.join(WALKERS)} "
+                   "(default: heavy_hip, the planning walker; a compass preset's library "
+                   "takes the spec's flags, any other walker's the file's walker_spec)")
     g.add_argument("--step-lengths", nargs="+", type=float, metavar="M",
                    help="horizontal foot displacements of the configurations [m], "
                         "increasing, each < 2 leg lengths")

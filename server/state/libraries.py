@@ -8,6 +8,12 @@ file built for the same walker and spec is there, else built once (in a worker) 
 there. Libraries built by jobs live in ``<data_dir>/libraries`` with a row each in the
 ``libraries`` table, so they survive a restart; at most ``Settings.max_libraries`` are
 kept, the oldest removed first, the default never.
+
+Every library is kept with its walker (the summary's ``walker``: name, preset, the
+description's key and its ``links`` form, :func:`server.api.schemas.library.library_walker`),
+so it is listed with it and a plan or execution for another walker is refused. A row
+stored before libraries named their walker is a compass gait's (its ``model``); its
+walker is derived from those parameters when it is read.
 """
 
 from __future__ import annotations
@@ -23,7 +29,8 @@ from typing import Any
 from sqlalchemy import delete, insert, select
 from sqlalchemy.engine import Engine
 
-from gaitcore import CompassGait, LibrarySpec
+from gaitcore import CompassGait, GaitLibrarySpec, LibrarySpec
+from server.api.schemas.library import library_walker
 from server.compute.estimates import RATES, library_units
 from server.compute.workers import WorkerPool
 from server.settings import Settings
@@ -54,8 +61,21 @@ class LibraryEntry:
     def info(self) -> dict[str, Any]:
         return {**self.header(), **self.summary}
 
+    @property
+    def walker(self) -> dict[str, Any]:
+        """The library's walker (a :class:`~server.api.schemas.library.LibraryWalker`)."""
+        return dict(self.summary["walker"])
 
-def describe(preset: str | None, spec: LibrarySpec) -> str:
+
+def with_walker(summary: dict[str, Any]) -> dict[str, Any]:
+    """A stored summary with its walker: a row from before libraries named theirs holds a
+    compass gait's parameters."""
+    if "walker" in summary:
+        return summary
+    return {**summary, "walker": library_walker(CompassGait(**summary["model"]))}
+
+
+def describe(preset: str | None, spec: LibrarySpec | GaitLibrarySpec) -> str:
     """A default name: the walker and the library's shape."""
     n, k = len(spec.configurations), len(spec.shapes)
     return (f"{preset or 'custom walker'}: {n} configuration{'s' * (n != 1)} × {k} "
@@ -95,7 +115,7 @@ class LibraryRegistry:
             log.info("built the default library (%d primitives) in %.1f s: %s",
                      summary["size"], time.monotonic() - t0, path)
         self._default = LibraryEntry(DEFAULT_ID, name, origin, path, path.stat().st_mtime,
-                                     summary)
+                                     with_walker(summary))
         return self._default
 
     def new_path(self, library_id: str) -> Path:
@@ -123,7 +143,7 @@ class LibraryRegistry:
 
     def _entry(self, row: Any) -> LibraryEntry:
         return LibraryEntry(row["id"], row["name"], row["origin"], self.built_dir / row["file"],
-                            row["created_at"], dict(row["summary"]))
+                            row["created_at"], with_walker(dict(row["summary"])))
 
     def get(self, library_id: str) -> LibraryEntry | None:
         if library_id == DEFAULT_ID:
@@ -149,7 +169,7 @@ class LibraryRegistry:
         header, spec = args[3], args[1]
         self.add(header["id"], header["name"], out.summary["library"], header["created_at"],
                  job.owner)
-        if job.started_at is not None:
+        if job.started_at is not None and isinstance(spec, LibrarySpec):
             n = len(spec.configurations) ** 2 * len(spec.shapes)
             RATES["library"].learn(library_units(n, spec.grid), time.time() - job.started_at)
 

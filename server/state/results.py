@@ -18,6 +18,7 @@ so a fresh result is shown without being read back at all.
 from __future__ import annotations
 
 import contextlib
+import re
 import threading
 import time
 import uuid
@@ -29,7 +30,8 @@ import numpy as np
 from sqlalchemy import delete, func, insert, select, update
 from sqlalchemy.engine import Engine
 
-from gaitcore import CompassGait, Terrain, terrain_from_dict
+from gaitcore import CompassGait, Terrain, Walker, terrain_from_dict
+from gaitcore.planning.library import describe_walker, walker_from_description
 from server.api.convert import TRAJECTORY_COLUMNS, Output, WalkContext, csv_text
 from server.state import files
 from server.state.db import results
@@ -83,7 +85,7 @@ class StoredWalk:
 
     simulation: Samples
     terrain: Terrain
-    model: CompassGait
+    model: CompassGait | Walker
     footholds: np.ndarray | None
 
 
@@ -103,16 +105,27 @@ def walk_arrays(output: Output) -> dict[str, np.ndarray]:
 def _arrays_of_table(table: np.ndarray, columns: tuple[str, ...]) -> dict[str, np.ndarray]:
     col = {name: i for i, name in enumerate(columns)}
     table = table.reshape(-1, len(columns))
+    # A general walker's table has q1 … qn and dq1 … dqn (the compass gait's, q1 and q2).
+    names = {**WALK_ARRAYS, **{k: tuple(c for c in columns if re.fullmatch(rf"{k}\d+", c))
+                               for k in ("q", "dq")}}
     return {
-        name: (table[:, col[names[0]]] if len(names) == 1 else table[:, [col[n] for n in names]])
-        for name, names in WALK_ARRAYS.items()
+        name: (table[:, col[cs[0]]] if len(cs) == 1 and name not in ("q", "dq")
+               else table[:, [col[n] for n in cs]])
+        for name, cs in names.items()
     }
+
+
+def _walk_model(d: dict[str, Any]) -> CompassGait | Walker:
+    """A stored walk's walker: compass parameters, or a general walker's description."""
+    if "walker" in d:
+        return walker_from_description(d["walker"])
+    return CompassGait(**d)
 
 
 def _walk(
     arrays: dict[str, np.ndarray],
     summary: dict[str, Any],
-    model: CompassGait,
+    model: CompassGait | Walker,
     terrain: Terrain,
     footholds: np.ndarray | None,
 ) -> StoredWalk:
@@ -138,7 +151,11 @@ def _walk_row(walk: WalkContext | None) -> dict[str, Any] | None:
     if walk is None:
         return None
     return {
-        "model": walk.model.to_dict(),
+        "model": (
+            walk.model.to_dict()
+            if isinstance(walk.model, CompassGait)
+            else {"walker": describe_walker(walk.model)}
+        ),
         "terrain": walk.terrain.to_dict(),
         "footholds": walk.footholds is not None,
         "samples": walk.samples is not None,
@@ -250,7 +267,7 @@ class ResultStore:
         if row["walk"] is not None:
             w = row["walk"]
             walk = WalkContext(
-                CompassGait(**w["model"]),
+                _walk_model(w["model"]),
                 terrain_from_dict(w["terrain"]),
                 arrays.get("footholds"),
                 arrays.get("samples"),
@@ -286,7 +303,7 @@ class ResultStore:
         return _walk(
             arrays,
             dict(row["summary"]),
-            CompassGait(**w["model"]),
+            _walk_model(w["model"]),
             terrain_from_dict(w["terrain"]),
             footholds,
         )

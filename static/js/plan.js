@@ -1,6 +1,9 @@
 // Plan: a terrain, a primitive library, planners and a cost → footstep plans drawn on the
 // terrain profile with footholds and per-step speed bands; planners compared side by side
-// (time, nodes, success); receding-horizon execution played in the 3D view.
+// (time, nodes, success); receding-horizon execution played in the 3D view. The walker is
+// the one picked in the Walkers tab (walker.js): every library is listed with the walker it
+// was made for, a library is built for the picked walker, and plans and executions send it
+// as `model`, so a library of another walker is refused by the server (a 422 naming it).
 //
 // Endpoints: GET /api/libraries, POST /api/libraries (a job), GET /api/plan/planners,
 // POST /api/plan (once per planner compared), POST /api/plan/execute (a job whose stored
@@ -21,10 +24,69 @@ const PLANNERS = [
 ];
 const COSTS = [["steps", "steps"], ["time", "time"], ["effort", "effort ∫u² dt"]];
 
+/** A small library for a general walker: one optimal gait (about a minute). */
+const SMALL_WALKER_SPEC = { step_lengths: [0.3], height_changes: [-0.05, 0.0, 0.05], shapes: [1.0, 1.5], grid: 201 };
+
+/** JSON with sorted keys: two walker forms are the same walker when these are equal. */
+function canonical(v) {
+  if (Array.isArray(v)) return `[${v.map(canonical).join(",")}]`;
+  if (v && typeof v === "object") return `{${Object.keys(v).sort().map((k) => `${JSON.stringify(k)}:${canonical(v[k])}`).join(",")}}`;
+  return JSON.stringify(v);
+}
+
 export class Planner {
   constructor(root, store, model, viz) {
     Object.assign(this, { root, store, model, viz });
     this.plans = [];
+    this.walkers = null;
+  }
+
+  /** Plan for the walker picked in the Walkers tab (a WalkerPanel). */
+  useWalkers(walkers) {
+    this.walkers = walkers;
+    walkers.addEventListener("change", () => this._onWalker());
+    if (this.f) this._onWalker();
+  }
+
+  /** The picked walker's description (GET /api/walkers, POST /api/walkers/describe). */
+  _picked() {
+    return this.walkers && this.walkers.description;
+  }
+
+  /** The picked walker's name: its preset's, or its own. */
+  _pickedName() {
+    const d = this._picked();
+    return d ? (d.preset || d.name) : "the picked walker";
+  }
+
+  /** Whether a library (LibraryInfo) was made for the picked walker. */
+  _matches(lib) {
+    const d = this._picked();
+    return Boolean(d && lib && lib.walker && canonical(lib.walker.form) === canonical(d.form));
+  }
+
+  /** The picked walker is a compass gait (its preset): its library takes `spec`. */
+  _pickedIsCompass() {
+    const d = this._picked();
+    return Boolean(d && d.name === "compass" && typeof this.walkers.spec() === "string");
+  }
+
+  _onWalker() {
+    if (!this.f || !this.libraries) return;
+    const lib = this._selected();
+    if (!this._matches(lib)) {
+      const mine = this.libraries.filter((l) => this._matches(l));
+      if (mine.length) {
+        this.f.library.input.value = mine[mine.length - 1].id;
+        this._read();
+      }
+    }
+    this._sizes();
+    this._describeLibrary();
+  }
+
+  _selected() {
+    return (this.libraries || []).find((l) => l.id === this.f.library.input.value);
   }
 
   available() {
@@ -68,10 +130,10 @@ export class Planner {
     this.libJob = new JobProgress("library build");
     this.buildButton = el("button", { type: "button", class: "secondary", id: "plan-build", text: "Build a library for this walker",
                                       onclick: () => this.buildLibrary() });
-    this.libSize = field({ id: "plan-build-size", label: "Size of a new library", value: "small",
-                           options: [["small", "small: 4 step lengths × 3 height changes × 2 shapes (quick)"],
-                                     ["like", "like the selected library"]] });
+    this.libSize = field({ id: "plan-build-size", label: "Size of a new library", value: "small", options: [] });
     this.libNote = el("p", { class: "status", id: "plan-library-walker", role: "status", hidden: true });
+    this.pickTheirs = el("button", { type: "button", class: "secondary", id: "plan-pick-walker", hidden: true,
+                                     onclick: () => this._pickLibraryWalker() });
     this.planButton = el("button", { type: "button", id: "plan-run", text: "Plan", onclick: () => this.plan() });
     this.execButton = el("button", { type: "button", id: "plan-execute", text: "Execute (receding horizon)", disabled: true,
                                      onclick: () => this.execute() });
@@ -83,15 +145,15 @@ export class Planner {
     r.append(terrainBox,
       el("div", { class: "card" }, el("h3", { text: "Library and planners" }),
         el("div", { class: "field-grid" }, f.library.root, f.cost.root, f.goal_x.root, f.z0.root),
-        this.libNote, el("div", { class: "field-grid" }, this.libSize.root),
+        this.libNote, el("div", { class: "actions" }, this.pickTheirs), el("div", { class: "field-grid" }, this.libSize.root),
         el("div", { class: "actions" }, this.buildButton), this.libJob.root, this.libStatus,
         el("fieldset", {}, el("legend", { text: "Planners to compare" }), ...this.plannerBoxes.map((b) => b.root)),
         el("div", { class: "field-grid" }, f.exec_planner.root, f.horizon.root),
         el("div", { class: "actions" }, this.planButton, this.execButton), this.status, this.execJob.root),
       el("div", { class: "card table-wrap" }, el("h3", { text: "Planners side by side" }), this.compare),
       el("div", { class: "card" }, el("h3", { text: "Execution" }), this.execOut));
-    this.model.addEventListener("model", () => this._describeLibrary());
     f.library.input.addEventListener("change", () => this._describeLibrary());
+    this._sizes();
     this.loadLibraries();
     this.loadPlanners();
     this.drawTerrain();
@@ -146,51 +208,77 @@ export class Planner {
       const libs = await api.get("/api/libraries");
       this.libraries = libs;
       this.f.library.input.replaceChildren(...libs.map((l) => el("option", {
-        value: l.id, text: `${l.name} (${l.feasible} of ${l.size} primitives feasible)` })));
+        value: l.id, "data-walker": this._walkerOf(l),
+        text: `${l.name} — for ${this._walkerOf(l)} (${l.feasible} of ${l.size} primitives feasible)` })));
       const want = select || this.store.s.plan.library;
       if (want && libs.some((l) => l.id === want)) this.f.library.input.value = want;
       this._read();
-      this._describeLibrary();
+      if (select) this._describeLibrary();
+      else this._onWalker();
       setStatus(this.libStatus, libs.length ? "" : "No library yet: build one.", libs.length ? "info" : "warn");
     } catch (err) {
       setStatus(this.libStatus, err.message, "error");
     }
   }
 
-  /** The name of the walker with these parameters: a preset's, or "a custom walker". */
-  _walkerName(params) {
-    const same = (a, b) => Object.keys(a).every((k) => Math.abs(a[k] - b[k]) <= 1e-9 * Math.max(1, Math.abs(a[k])));
-    const preset = this.model.presets.find((p) => same(p.parameters, params));
-    return preset ? preset.name : `a custom walker (hip mass ${fmt(params.hip_mass, 4)} kg)`;
+  /** The walker a library was made for, by name: its preset's, or its own. */
+  _walkerOf(lib) {
+    return lib.walker ? (lib.walker.preset || lib.walker.name) : "an unnamed walker";
   }
 
-  /** Say which walker the selected library is for, and when it is not the chosen one. */
+  /** The sizes a new library for the picked walker may have. */
+  _sizes() {
+    const compass = this._pickedIsCompass();
+    const options = compass
+      ? [["small", "small: 4 step lengths × 3 height changes × 2 shapes (quick)"], ["like", "like the selected library"]]
+      : [["small", "small: 1 step length × 3 height changes × 2 shapes, 18 primitives (about a minute)"],
+         ["default", "default: 3 step lengths × 5 height changes × 3 shapes, 675 primitives (several minutes)"]];
+    const before = this.libSize.input.value;
+    this.libSize.input.replaceChildren(...options.map(([v, t]) => el("option", { value: v, text: t })));
+    this.libSize.input.value = options.some(([v]) => v === before) ? before : "small";
+    this.libSize.root.dataset.kind = compass ? "compass" : "walker";
+  }
+
+  /** Say which walker the selected library is for, and when it is not the picked one. */
   _describeLibrary() {
-    const lib = (this.libraries || []).find((l) => l.id === this.f.library.input.value);
-    const mine = this._walkerName(this.model.parameters());
+    const lib = this._selected();
+    const mine = this._pickedName();
     this.buildButton.textContent = `Build a library for ${mine}`;
+    this.pickTheirs.hidden = true;
     if (!lib) return setStatus(this.libNote, "");
-    const theirs = this._walkerName(lib.model);
-    const match = theirs === mine;
+    const theirs = this._walkerOf(lib);
+    const match = this._matches(lib);
     this.libNote.dataset.match = String(match);
     this.libNote.dataset.walker = theirs;
-    setStatus(this.libNote, match ? `This library is for ${theirs}, the walker on the left.`
-      : `This library is for ${theirs}, not for ${mine} (the walker on the left): plans and executions use `
-        + `${theirs}'s dynamics. Until planning follows the chosen walker, build a library for ${mine} below.`,
+    if (!match && lib.walker && lib.walker.preset && this.walkers) {
+      this.pickTheirs.textContent = `Pick ${lib.walker.preset} in Walkers`;
+      this.pickTheirs.hidden = false;
+    }
+    setStatus(this.libNote, match ? `This library is for ${theirs}, the walker picked in Walkers.`
+      : `This library is for ${theirs}, not for ${mine} (the walker picked in Walkers): the server refuses to plan `
+        + `${mine} with it. Build a library for ${mine} below, choose one of ${mine}'s, or pick ${theirs}.`,
     match ? "ok" : "warn");
   }
 
-  /** The spec of a new library: small and quick, or the selected library's. */
+  _pickLibraryWalker() {
+    const lib = this._selected();
+    if (lib && lib.walker && lib.walker.preset && this.walkers) this.walkers.choose(lib.walker.preset);
+  }
+
+  /** The request fields of a new library: small and quick, or the selected library's spec
+   * (a compass gait), or gaitcore's default (any other walker). */
   _buildSpec() {
-    if (this.libSize.value() === "small") {
-      return { step_lengths: [0.25, 0.3, 0.35, 0.4], height_changes: [-0.025, 0.0, 0.025],
-               shapes: [[-0.6, -0.45], [-1.2, -1.2]] };
+    const size = this.libSize.value();
+    if (!this._pickedIsCompass()) return size === "small" ? { walker_spec: SMALL_WALKER_SPEC } : {};
+    if (size === "small") {
+      return { spec: { step_lengths: [0.25, 0.3, 0.35, 0.4], height_changes: [-0.025, 0.0, 0.025],
+                       shapes: [[-0.6, -0.45], [-1.2, -1.2]] } };
     }
-    const lib = (this.libraries || []).find((l) => l.id === this.f.library.input.value);
-    if (!lib) return undefined;
+    const lib = this._selected();
+    if (!lib || lib.spec.kind === "walker") return {};
     const keys = Object.keys(api.loadedSchemas().LibrarySpecBody?.properties || {});
-    return Object.fromEntries(keys.filter((k) => lib.spec[k] !== undefined && lib.spec[k] !== null)
-      .map((k) => [k, lib.spec[k]]));
+    return { spec: Object.fromEntries(keys.filter((k) => lib.spec[k] !== undefined && lib.spec[k] !== null)
+      .map((k) => [k, lib.spec[k]])) };
   }
 
   async buildLibrary() {
@@ -200,9 +288,7 @@ export class Planner {
     }
     this.buildButton.disabled = true;
     try {
-      const body = { model: this.model.spec() };
-      const spec = this._buildSpec();
-      if (spec) body.spec = spec;
+      const body = { model: this.walkers ? this.walkers.spec() : "heavy_hip", ...this._buildSpec() };
       const { job, result } = await this.libJob.run("/api/libraries", body);
       setStatus(this.libStatus, `Library job ${job.status}: ${job.message}`, job.status === "succeeded" ? "ok" : "warn");
       await this.loadLibraries(result && (result.id || result.library_id));
@@ -229,6 +315,7 @@ export class Planner {
     const s = this.store.s.plan;
     const body = { terrain: s.terrain, planner, cost: s.cost, goal: { x: s.goal_x } };
     if (s.library) body.library = s.library;
+    if (this.walkers && this._picked()) body.model = this.walkers.spec();
     if (s.z0 !== null) body.start = { z: s.z0 };
     return body;
   }
@@ -245,7 +332,7 @@ export class Planner {
           this.plans.push({ planner, ...(await api.post("/api/plan", this.request(planner))) });
         } catch (err) {
           if (err instanceof api.ApiError && err.status === 422) {
-            showFieldErrors(err, { x: this.f.goal_x, z: this.f.z0, library: this.f.library }, this.status);
+            showFieldErrors(err, { x: this.f.goal_x, z: this.f.z0, library: this.f.library, model: this.f.library }, this.status);
             return;
           }
           this.plans.push({ planner, status: "error", message: err.message });

@@ -86,6 +86,7 @@ def test_the_default_library_is_the_spec_built_by_gaitcore(client, library, data
     assert info["configurations"] == library.configurations.tolist()
     assert info["delta"] == library.delta.tolist()
     assert info["spec"]["grid"] == 301 and len(info["spec"]["shapes"]) == 4
+    assert info["walker"]["preset"] == "heavy_hip" and info["walker"]["links"] == 2
     assert (data_dir / cache_name(PLANNING_MODEL, SPEC)).is_file()
 
 
@@ -235,6 +236,25 @@ def test_the_start_by_index_and_speed_is_the_default_start(client):
     same = client.post("/api/plan", json={"goal": {"steps": 5}, "start": {
         "x": -0.9, "configuration": s["configuration"], "z": s["z"]}}).json()
     assert same["primitives"] == default["primitives"] and same["start"] == s
+
+
+def test_the_librarys_own_walker_plans_as_no_walker_does_and_another_is_422(client):
+    body = {"terrain": COURSE, "goal": {"x": 3.0}}
+    plain = client.post("/api/plan", json=body).json()
+    for model in ("heavy_hip", {"kind": "compass", **PLANNING_MODEL.to_dict()},
+                  PLANNING_MODEL.to_dict()):
+        r = client.post("/api/plan", json={**body, "model": model})
+        assert r.status_code == 200, r.text
+        same = r.json()
+        assert {k: v for k, v in same.items() if k not in ("result_id", "wall_time")} == {
+            k: v for k, v in plain.items() if k not in ("result_id", "wall_time")}
+    for endpoint in ("/api/plan", "/api/plan/execute"):
+        r = client.post(endpoint, json={**body, "model": "goswami"})
+        assert r.status_code == 422, r.text
+        message = r.json()["message"]
+        assert message.startswith("body.model: library 'default' belongs to walker "
+                                  "'heavy_hip'"), message
+        assert "made for walker 'compass' (2 links, 50 kg)" in message
 
 
 def test_no_plan_is_a_result_not_an_error(client, library):

@@ -8,12 +8,19 @@ from typing import Annotated
 
 from fastapi import APIRouter, Body, HTTPException, Query, Response
 
+from gaitcore import CompassGait, GaitLibrarySpec, LibrarySpec, Walker
 from server.api.access import current_owner
 from server.api.errors import InputError, core_input, error_responses
 from server.api.routes.jobs import job_time_limit, submit_job
-from server.api.schemas.common import build_model
 from server.api.schemas.jobs import JobInfo
-from server.api.schemas.library import MAX_DETAIL, LibraryDetail, LibraryInfo, LibraryRequest
+from server.api.schemas.library import (
+    MAX_DETAIL,
+    LibraryDetail,
+    LibraryInfo,
+    LibraryRequest,
+    compass_of,
+)
+from server.api.schemas.walker import build_walker
 from server.compute.estimates import library_units, require_fits
 from server.services import Services, ServicesDep
 from server.state.libraries import LibraryEntry, describe
@@ -27,6 +34,12 @@ EXAMPLES = {
                         "spec": {"step_lengths": [0.25, 0.3, 0.35, 0.4],
                                  "height_changes": [-0.025, 0.0, 0.025],
                                  "shapes": [[-0.6, -0.45]]}}},
+    "rabbit": {"summary": "A small library for the five-link RABBIT (18 primitives, about a "
+                          "minute: one optimal gait)",
+               "value": {"model": "rabbit", "name": "rabbit, small",
+                         "walker_spec": {"step_lengths": [0.3],
+                                         "height_changes": [-0.05, 0.0, 0.05],
+                                         "shapes": [1.0, 1.5], "grid": 201}}},
 }
 
 
@@ -43,7 +56,8 @@ def library_entry(services: Services, library_id: str) -> LibraryEntry:
 
 @router.get("", response_model=list[LibraryInfo], summary="The primitive libraries",
             description="The default library (the heavy_hip walker, built or read at "
-                        "start-up) and those built by POST /api/libraries, oldest first.")
+                        "start-up) and those built by POST /api/libraries, oldest first; "
+                        "each with the walker it was made for (`walker`).")
 async def list_libraries(services: ServicesDep) -> list[LibraryInfo]:
     return [LibraryInfo.model_validate(e.info())
             for e in services.libraries.all(current_owner())]
@@ -65,8 +79,7 @@ async def get_library(library_id: str, services: ServicesDep,
     return Response(body, media_type="application/json")
 
 
-def _check_reach(body: LibraryRequest) -> None:
-    model, spec = build_model(body.model), body.spec.build()
+def _check_reach(model: CompassGait, spec: LibrarySpec) -> None:
     for i, (length, height) in enumerate(spec.configurations):
         if math.hypot(length, height) >= 2 * model.leg_length:
             raise InputError(f"configuration {i} ({length}, {height}) m is beyond the reach of "
@@ -75,26 +88,46 @@ def _check_reach(body: LibraryRequest) -> None:
 
 @router.post("", response_model=JobInfo, status_code=202,
              responses=error_responses(413, 422, 429), summary="Build a library (a job)",
-             description="gaitcore.build_library for a walker and a LibrarySpec (at most "
-                         "64 configurations, 8 shapes, grid 51–2001): progress counts the "
-                         "primitives analysed. When it succeeds the library is listed by "
-                         "GET /api/libraries under the id of the job's stored result "
-                         "(its LibraryInfo, GET /api/results/{result_id}.json). The server "
+             description="A library for any walker: for a compass gait (a compass preset or "
+                         "compass parameters) gaitcore.build_library from `spec` (a "
+                         "LibrarySpec: at most 64 configurations, 8 shapes, grid 51–2001), "
+                         "progress counting the primitives analysed; for any other walker "
+                         "(RABBIT, links, a URDF) gaitcore.build_walker_library from "
+                         "`walker_spec` (a GaitLibrarySpec), progress counting first the "
+                         "optimal flat gaits (one per step length), then the primitives. "
+                         "When it succeeds the library is listed by GET /api/libraries "
+                         "with its walker, under the id of the job's stored result (its "
+                         "LibraryInfo, GET /api/results/{result_id}.json). The server "
                          "keeps a bounded number of built libraries, oldest removed first.")
 async def build(body: Annotated[LibraryRequest, Body(openapi_examples=EXAMPLES)],
                 services: ServicesDep) -> JobInfo:
     limit = job_time_limit(services, body.time_limit)
-    with core_input(("body", "spec")):
-        spec = body.spec.build()
-        _check_reach(body)
-    n = len(spec.configurations) ** 2 * len(spec.shapes)
-    require_fits("library", library_units(n, spec.grid), limit,
-                 f"{n} primitives on a grid of {spec.grid}; use fewer configurations or "
-                 "shapes, a coarser grid, or a longer time_limit (GET /api/jobs/limits)",
-                 ("body", "spec"))
-    model = build_model(body.model)
+    compass = compass_of(body.model)
+    spec: LibrarySpec | GaitLibrarySpec
+    model: CompassGait | Walker
+    if compass is not None:
+        with core_input(("body", "spec")):
+            spec = body.compass_spec()
+            _check_reach(compass, spec)
+        n = len(spec.configurations) ** 2 * len(spec.shapes)
+        require_fits("library", library_units(n, spec.grid), limit,
+                     f"{n} primitives on a grid of {spec.grid}; use fewer configurations or "
+                     "shapes, a coarser grid, or a longer time_limit (GET /api/jobs/limits)",
+                     ("body", "spec"))
+        model = compass
+    else:
+        with core_input(("body", "model")):
+            walker = build_walker(body.model)
+        if walker.mirror is None:
+            raise InputError(f"walker {walker.name!r} has no mirror data: a foot strike "
+                             "cannot relabel it, so it cannot walk a library's steps",
+                             ("body", "model"))
+        with core_input(("body", "walker_spec")):
+            spec = body.general_spec()
+        model = walker
     library_id = new_id()
-    preset = body.model if isinstance(body.model, str) else None
+    preset = body.model if isinstance(body.model, str) else (
+        None if isinstance(model, CompassGait) else model.name)
     name = body.name or describe(preset, spec)
     header = {"id": library_id, "name": name, "origin": "job", "created_at": time.time()}
     # Registered when the job succeeds by the "library" job hook (LibraryRegistry.add_built),

@@ -22,6 +22,7 @@ from server.api.schemas.plan import (
     PlanResult,
 )
 from server.services import Services, ServicesDep
+from server.state.libraries import LibraryEntry
 from server.state.results import new_id
 
 router = APIRouter(prefix="/plan", tags=["planning"])
@@ -68,13 +69,36 @@ def _plan_time_limit(services: Services, body: PlanRequest) -> None:
                          f"got {body.time_limit:g}", ("body", "time_limit"))
 
 
-def plan_args(services: Services, body: PlanRequest, result_id: str) -> tuple[Any, ...]:
+async def check_walker(services: Services, entry: LibraryEntry, body: PlanRequest) -> None:
+    """A 422 at ``model`` unless the library was made for the request's walker (gaitcore's
+    sentence names the library's walker and the request's)."""
+    if body.model is None:
+        return
+    try:
+        mismatch = await services.compute("library_walker", str(entry.path), body.model)
+    except InputError as exc:  # gaitcore rejected the walker itself
+        raise InputError(exc.message, ("body", "model")) from exc
+    if mismatch is not None:
+        raise InputError(f"library {entry.id!r} belongs to walker "
+                         f"{walker_label(entry.walker)}: {mismatch}; build one for this "
+                         "walker (POST /api/libraries) or choose another "
+                         "(GET /api/libraries)", ("body", "model"))
+
+
+def walker_label(walker: dict[str, Any]) -> str:
+    """A library's walker for a sentence: its preset, or its name."""
+    return repr(walker["preset"] or walker["name"])
+
+
+async def plan_args(services: Services, body: PlanRequest, result_id: str
+                    ) -> tuple[Any, ...]:
     """Arguments shared by :func:`server.compute.tasks.planning.run_plan` and ``run_execute``,
     but for the options."""
     entry = library_entry(services, body.library)
     _plan_time_limit(services, body)
     with core_input(("body", "terrain")):
         terrain = body.terrain.build()
+    await check_walker(services, entry, body)
     return str(entry.path), entry.id, terrain, body.start.recipe(), body.goal
 
 
@@ -98,8 +122,8 @@ async def planners() -> PlannerOptions:
 async def make_plan(body: Annotated[PlanRequest, Body(openapi_examples=EXAMPLES)],
                     services: ServicesDep) -> Response:
     result_id = new_id()
-    out = await services.run("plan", *plan_args(services, body, result_id), body.plan_options(),
-                             result_id)
+    out = await services.run("plan", *await plan_args(services, body, result_id),
+                             body.plan_options(), result_id)
     return Response(out.json, media_type="application/json")
 
 
@@ -117,7 +141,7 @@ async def execute_plan(body: Annotated[ExecuteRequest, Body(openapi_examples=EXE
                        services: ServicesDep) -> JobInfo:
     limit = job_time_limit(services, body.job_time_limit, "job_time_limit")
     result_id = new_id()
-    args = plan_args(services, body, result_id)
+    args = await plan_args(services, body, result_id)
     with core_input(("body", "terrain_noise")):
         perturbed(args[2], body.terrain_noise, np.random.default_rng(0))
     return submit_job(services, "plan_execute", "plan_execute",

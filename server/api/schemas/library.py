@@ -1,7 +1,18 @@
-"""Primitive libraries: building one (a job), listing them, one library's primitives."""
+"""Primitive libraries: building one (a job), listing them, one library's primitives.
+
+A library is built for any walker (:data:`~server.api.schemas.walker.WalkerSpec`): a
+compass gait (a compass preset or compass parameters) by ``gaitcore.build_library`` from
+``spec`` (:class:`LibrarySpecBody`), any other walker by
+``gaitcore.build_walker_library`` from ``walker_spec`` (:class:`GaitLibrarySpecBody`).
+Every library is listed with its walker (:class:`LibraryWalker`: name, preset, the
+``links`` form and a key of its description), which a plan or execution checks.
+"""
 
 from __future__ import annotations
 
+import functools
+import hashlib
+import json
 import math
 from dataclasses import asdict
 from typing import Annotated, Any, Literal
@@ -9,13 +20,26 @@ from typing import Annotated, Any, Literal
 import numpy as np
 from pydantic import BaseModel, Field, model_validator
 
-from gaitcore import LibrarySpec, PrimitiveLibrary
-from server.api.schemas.common import ModelParameters, ModelSpec, Pair, Request, Two
+from gaitcore import (
+    WALKERS,
+    CompassGait,
+    GaitLibrarySpec,
+    GaitLimits,
+    LibrarySpec,
+    PrimitiveLibrary,
+    as_walker,
+)
+from gaitcore.planning.library import describe_walker
+from server.api.schemas.common import PRESETS, ModelParameters, Pair, Request, Two
+from server.api.schemas.walker import CompassWalker, WalkerSpec, walker_form
 
 #: Bounds of a library built on request: its size is configurations² × shapes primitives.
 MAX_CONFIGURATIONS = 64
 MAX_SHAPES = 8
 GRID = (51, 2001)
+#: A general walker's library: optimal gaits (one per step length) and Bézier degree.
+MAX_STEP_LENGTHS = 8
+MAX_DEGREE = 9
 #: Primitives one GET /api/libraries/{id} returns at most (page with offset).
 MAX_DETAIL = 5000
 
@@ -83,16 +107,118 @@ class LibrarySpecBody(Request):
         return LibrarySpec(**d)
 
 
-class LibraryRequest(Request):
-    """POST /api/libraries: build a library for a walker (a job)."""
+class GaitLimitsBody(Request):
+    """What each configuration's optimal flat gait must respect (gaitcore.GaitLimits)."""
 
-    model: ModelSpec = "heavy_hip"
-    spec: LibrarySpecBody = Field(default_factory=LibrarySpecBody)
+    mu: float = Field(GaitLimits.mu, ge=0.0, le=10.0, description="friction coefficient")
+    min_clearance: float | None = Field(GaitLimits.min_clearance, ge=0.0, le=1.0,
+                                        description="swing-foot height at mid-step [m]; "
+                                                    "null: straight legs")
+    torque_limit: float | None = Field(None, gt=0.0, le=1e4,
+                                       description="|u| of every motor [N·m]; null: the "
+                                                   "walker's own limits")
+    margin: float = Field(GaitLimits.margin, ge=0.0, lt=0.5,
+                          description="relative margin of Z* inside its interval")
+    max_multiplier: float = Field(GaitLimits.max_multiplier, gt=0.0, lt=1.0,
+                                  description="δ²Γ at most (stable with a margin)")
+
+    def build(self) -> GaitLimits:
+        return GaitLimits(mu=self.mu, min_clearance=self.min_clearance,
+                          torque_limits=self.torque_limit, margin=self.margin,
+                          max_multiplier=self.max_multiplier)
+
+
+class GaitLibrarySpecBody(Request):
+    """How to build a general walker's library (gaitcore.GaitLibrarySpec): a grid of foot
+    configurations ``step_lengths × height_changes``, one optimal flat gait per step
+    length, and the shapes (scalings of the optimal gaits' inner bend)."""
+
+    step_lengths: list[StepLength] = Field(
+        default_factory=lambda: list(GaitLibrarySpec.step_lengths), min_length=1,
+        max_length=MAX_STEP_LENGTHS, description="strictly increasing [m]")
+    height_changes: list[HeightChange] = Field(
+        default_factory=lambda: list(GaitLibrarySpec.height_changes), min_length=1,
+        max_length=MAX_CONFIGURATIONS, description="strictly increasing [m]")
+    shapes: list[Annotated[float, Field(ge=-5.0, le=5.0)]] = Field(
+        default_factory=lambda: list(GaitLibrarySpec.shapes), min_length=1,
+        max_length=MAX_SHAPES, description="scalings of the optimal gaits' inner bend [–]")
+    speed: float | None = Field(GaitLibrarySpec.speed, gt=0.0, le=5.0,
+                                description="the optimal gaits' speed [m/s]; null: free")
+    limits: GaitLimitsBody = Field(default_factory=GaitLimitsBody)
+    mu: float | None = Field(GaitLibrarySpec.mu, gt=0.0, le=10.0,
+                             description="friction coefficient of the primitives' "
+                                         "intervals; null: not checked")
+    min_normal_force: float | None = Field(GaitLibrarySpec.min_normal_force, ge=0.0,
+                                           le=1e5, description="least stance normal force "
+                                                               "[N]; null: not checked")
+    torque_limit: float | None = Field(GaitLibrarySpec.torque_limit, gt=0.0, le=1e4,
+                                       description="|u| of every motor in the intervals "
+                                                   "[N·m]; null: the walker's own")
+    grid: int = Field(GaitLibrarySpec.grid, ge=GRID[0], le=GRID[1],
+                      description="zero-dynamics grid points per primitive")
+    min_step_length: float = Field(GaitLibrarySpec.min_step_length, ge=0.0, le=1.0,
+                                   description="the guard's minimum step length [m]")
+    degree: int = Field(GaitLibrarySpec.degree, ge=4, le=MAX_DEGREE,
+                        description="Bézier degree of every output")
+
+    @model_validator(mode="after")
+    def _bounded(self) -> GaitLibrarySpecBody:
+        n = len(self.step_lengths) * len(self.height_changes)
+        if n > MAX_CONFIGURATIONS:
+            raise ValueError(f"at most {MAX_CONFIGURATIONS} configurations (step_lengths × "
+                             f"height_changes), got {n}")
+        return self
+
+    def build(self) -> GaitLibrarySpec:
+        d = self.model_dump(exclude={"limits"})
+        for name in ("step_lengths", "height_changes", "shapes"):
+            d[name] = tuple(d[name])
+        return GaitLibrarySpec(limits=self.limits.build(), **d)
+
+
+def compass_of(model: object) -> CompassGait | None:
+    """The compass gait of a walker spec that is one (a compass preset's name, or compass
+    parameters), else None: its library is gaitcore.build_library's."""
+    if isinstance(model, str) and model in PRESETS:
+        return PRESETS[model][1]()
+    if isinstance(model, CompassWalker):
+        return model.build()
+    return None
+
+
+class LibraryRequest(Request):
+    """POST /api/libraries: build a library for a walker (a job): ``spec`` for a compass
+    gait, ``walker_spec`` for any other walker (each defaulting to gaitcore's)."""
+
+    model: WalkerSpec = "heavy_hip"
+    spec: LibrarySpecBody | None = Field(None, description="a compass gait's library "
+                                                           "(gaitcore.LibrarySpec); null: "
+                                                           "the default")
+    walker_spec: GaitLibrarySpecBody | None = Field(
+        None, description="any other walker's library (gaitcore.GaitLibrarySpec); null: "
+                          "the default")
     name: str | None = Field(None, min_length=1, max_length=80,
                              description="a label for lists; default: from model and size")
     time_limit: float | None = Field(None, gt=0.0, le=86_400.0,
                                      description="wall-clock limit [s]; default and maximum: "
                                                  "the server's job time limit")
+
+    @model_validator(mode="after")
+    def _one_kind_of_spec(self) -> LibraryRequest:
+        compass = compass_of(self.model) is not None
+        if compass and self.walker_spec is not None:
+            raise ValueError("walker_spec is for a general walker's library; a compass "
+                             "gait's takes spec (gaitcore.LibrarySpec)")
+        if not compass and self.spec is not None:
+            raise ValueError("spec is the compass gait's library spec; this walker's "
+                             "library takes walker_spec (gaitcore.GaitLibrarySpec)")
+        return self
+
+    def compass_spec(self) -> LibrarySpec:
+        return (self.spec or LibrarySpecBody()).build()
+
+    def general_spec(self) -> GaitLibrarySpec:
+        return (self.walker_spec or GaitLibrarySpecBody()).build()
 
 
 class LibrarySpecOut(BaseModel):
@@ -109,6 +235,45 @@ class LibrarySpecOut(BaseModel):
     pairs: list[Pair] | None
 
 
+class GaitLimitsOut(BaseModel):
+    mu: float
+    min_clearance: float | None
+    torque_limits: float | list[float] | None
+    margin: float
+    max_multiplier: float
+    swing_path: bool
+
+
+class GaitLibrarySpecOut(BaseModel):
+    """A general walker's library spec (gaitcore.GaitLibrarySpec)."""
+
+    kind: Literal["walker"] = "walker"
+    step_lengths: list[float]
+    height_changes: list[float]
+    shapes: list[float]
+    speed: float | None
+    limits: GaitLimitsOut
+    mu: float | None
+    min_normal_force: float | None
+    torque_limit: float | None
+    grid: int
+    min_step_length: float
+    degree: int
+
+
+class LibraryWalker(BaseModel):
+    """The walker a library was made for: its primitives are valid for it alone."""
+
+    name: str = Field(description="the walker's own name")
+    preset: str | None = Field(description="the preset it equals (GET /api/walkers), if any")
+    key: str = Field(description="a hash of the walker's full description: equal keys, "
+                                 "equal walkers")
+    links: int = Field(description="links (= coordinates)")
+    total_mass: float = Field(description="[kg]")
+    form: dict[str, Any] = Field(description="the walker as a 'links' spec (as in "
+                                             "POST /api/walkers/describe's form)")
+
+
 class LibraryInfo(BaseModel):
     """One library: what it was built from and how many of its primitives are feasible."""
 
@@ -120,8 +285,10 @@ class LibraryInfo(BaseModel):
     created_at: float = Field(description="Unix time [s]")
     size: int = Field(description="primitives (configurations² × shapes)")
     feasible: int = Field(description="primitives with a non-empty admissible interval")
-    model: ModelParameters
-    spec: LibrarySpecOut
+    walker: LibraryWalker
+    model: ModelParameters | None = Field(description="a compass gait's parameters; null "
+                                                      "for another walker (see walker)")
+    spec: LibrarySpecOut | GaitLibrarySpecOut
     configurations: list[Pair] = Field(description="(step_length, height_change) [m] by index")
     delta: list[float] = Field(description="impact factor δ into each configuration")
 
@@ -176,9 +343,32 @@ def finite_list(a: np.ndarray) -> list[float | None]:
     return [float(v) if math.isfinite(v) else None for v in np.asarray(a, dtype=float).tolist()]
 
 
+def walker_key(description: dict[str, Any]) -> str:
+    """The key of a walker's description (gaitcore's describe_walker)."""
+    text = json.dumps(description, sort_keys=True, allow_nan=False)
+    return hashlib.sha256(text.encode()).hexdigest()[:32]
+
+
+@functools.cache
+def _preset_keys() -> dict[str, str]:
+    return {walker_key(describe_walker(make())): name for name, make in WALKERS.items()}
+
+
+def library_walker(model: CompassGait | Any) -> dict[str, Any]:
+    """A :class:`LibraryWalker`'s fields for a library's walker."""
+    key = walker_key(describe_walker(model))
+    preset = _preset_keys().get(key)
+    w = as_walker(model)
+    return {"name": w.name, "preset": preset, "key": key, "links": w.n,
+            "total_mass": w.total_mass, "form": walker_form(w).model_dump(mode="json")}
+
+
 def library_summary(lib: PrimitiveLibrary) -> dict[str, Any]:
     """What GET /api/libraries says about a library besides its id, name and origin."""
-    return {"size": len(lib), "feasible": int(lib.feasible.sum()), "model": lib.model.to_dict(),
-            "spec": asdict(lib.spec),
+    compass = isinstance(lib.model, CompassGait)
+    return {"size": len(lib), "feasible": int(lib.feasible.sum()),
+            "walker": library_walker(lib.model),
+            "model": lib.model.to_dict() if compass else None,
+            "spec": asdict(lib.spec) if compass else {"kind": "walker", **lib.spec.to_dict()},
             "configurations": np.asarray(lib.configurations, dtype=float).reshape(-1, 2).tolist(),
             "delta": lib.delta.tolist()}

@@ -25,6 +25,7 @@ from gaitcore.planning.execute import MAX_EXECUTED_STEPS
 from server.api.schemas.common import Coordinate, Pair, Request
 from server.api.schemas.library import MAX_CONFIGURATIONS, LibraryId
 from server.api.schemas.terrain import FlatTerrain, TerrainSpec
+from server.api.schemas.walker import WalkerSpec
 
 # Literals of the core's names (pydantic documents each as an inline enum, which the UI
 # reads); mypy cannot evaluate a Literal built at run time, so it checks them as str.
@@ -126,6 +127,10 @@ class PlanRequest(Request):
     """Plan footsteps with a primitive library over a terrain (gaitcore.plan)."""
 
     library: LibraryId = "default"
+    model: WalkerSpec | None = Field(
+        None, description="the walker meant to walk (any walker spec): a library made for "
+                          "another walker is a 422 naming the library's; null: the "
+                          "library's own walker")
     terrain: TerrainSpec = Field(default_factory=lambda: FlatTerrain(kind="flat"))
     start: StartSpec = Field(default_factory=StartSpec)
     goal: GoalSpec

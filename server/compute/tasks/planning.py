@@ -5,6 +5,11 @@ once and keeps the few it used last (:func:`library_at`), together with what gai
 caches on the library (interval trees, viable speeds), so a plan costs only its search.
 A file is known by its path, size and modification time, so a library rebuilt under the
 same path is read again.
+
+A library is the compass gait's (gaitcore.build_library) or any other walker's
+(gaitcore.build_walker_library, after its optimal flat gaits); plans, executions and the
+viability map are gaitcore's for both. A request naming a walker is checked against the
+library's own (:func:`run_library_walker`: gaitcore's sentence names both).
 """
 
 from __future__ import annotations
@@ -21,17 +26,23 @@ import numpy as np
 
 from gaitcore import (
     CompassGait,
+    GaitLibrarySpec,
     LibrarySpec,
     PlanStart,
     PrimitiveLibrary,
+    Simulation,
     Terrain,
+    Walker,
     build_library,
+    build_walker_library,
     execute,
     plan,
 )
+from gaitcore.planning.walker_library import optimal_gaits
 from server.api.convert import TRAJECTORY_COLUMNS, Output, WalkContext, trajectory_table
 from server.api.schemas.library import LibraryDetail, LibraryInfo, library_summary
 from server.api.schemas.plan import ExecutionResult, GoalSpec, PlanResult, StartRecipe
+from server.api.schemas.walker import CompassWalker, LinksWalker, UrdfWalker, build_walker
 from server.compute.progress import Progress, Reporter
 
 #: The CSV columns of a plan: one row per step.
@@ -91,13 +102,22 @@ def resolve_start(lib: PrimitiveLibrary, recipe: StartRecipe) -> PlanStart:
     return PlanStart(recipe.x, c, z)
 
 
-def run_library_build(model: CompassGait, spec: LibrarySpec, path: str,
-                      header: dict[str, Any], result_id: str,
+def run_library_build(model: CompassGait | Walker, spec: LibrarySpec | GaitLibrarySpec,
+                      path: str, header: dict[str, Any], result_id: str,
                       progress: Progress | None = None) -> Output:
-    """gaitcore.build_library in this process (workers are daemons: no children), saved
-    to ``path`` through a temporary file, so a cancelled build leaves no library.
-    ``header``: the LibraryInfo fields besides the library's own; ``result_id`` is its id."""
-    lib = build_library(model, spec, workers=1, progress=Reporter(progress, "primitives"))
+    """gaitcore.build_library (a compass gait) or, for any other walker, its optimal flat
+    gaits then gaitcore.build_walker_library, in this process (workers are daemons: no
+    children); saved to ``path`` through a temporary file, so a cancelled build leaves no
+    library. ``header``: the LibraryInfo fields besides the library's own; ``result_id``
+    is its id."""
+    if isinstance(model, Walker):
+        assert isinstance(spec, GaitLibrarySpec)
+        gaits = optimal_gaits(model, spec, progress=Reporter(progress, "gaits"))
+        lib = build_walker_library(model, spec, gaits=gaits, workers=1,
+                                   progress=Reporter(progress, "primitives"))
+    else:
+        assert isinstance(spec, LibrarySpec)
+        lib = build_library(model, spec, workers=1, progress=Reporter(progress, "primitives"))
     tmp = Path(f"{path}.{os.getpid()}.partial")
     lib.save(tmp)
     os.replace(tmp, path)
@@ -128,6 +148,18 @@ def run_library_check(path: str, model: CompassGait, spec: LibrarySpec,
     if lib.model != model or lib.spec != spec:
         return None
     return library_summary(lib)
+
+
+def run_library_walker(path: str, walker: str | CompassWalker | LinksWalker | UrdfWalker,
+                       progress: Progress | None = None) -> str | None:
+    """None if the library in ``path`` was made for ``walker``, else gaitcore's sentence
+    naming both walkers; a walker spec gaitcore rejects raises its ValueError."""
+    lib, built = library_at(path), build_walker(walker)
+    try:
+        lib.check_walker(built)
+    except ValueError as exc:
+        return str(exc)
+    return None
 
 
 def run_library_detail(path: str, header: dict[str, Any], offset: int, limit: int,
@@ -171,14 +203,35 @@ def run_execute(path: str, library_id: str, terrain: Terrain, start: StartRecipe
     body = ExecutionResult.from_core(run, lib, library_id, s, goal, options["planner"],
                                      options["horizon"], result_id)
     # The table is the joined walk's samples, so the 3D view plays it with its footholds.
-    table = trajectory_table(run.simulation, lib.model).reshape(-1, len(TRAJECTORY_COLUMNS))
-    return Output("execution", body.__pydantic_serializer__.to_json(body), TRAJECTORY_COLUMNS,
+    columns: tuple[str, ...]
+    if isinstance(lib.model, CompassGait):
+        columns = TRAJECTORY_COLUMNS
+        table = trajectory_table(run.simulation, lib.model).reshape(-1, len(columns))
+    else:
+        columns, table = walker_trajectory(run.simulation, lib.model)
+    return Output("execution", body.__pydantic_serializer__.to_json(body), columns,
                   table, {"status": run.status.value, "message": run.message,
                           "steps": len(run.steps)},
                   WalkContext(lib.model, run.terrain, np.asarray(run.footholds, dtype=float)))
 
 
+def walker_trajectory(sim: Simulation, walker: Walker) -> tuple[tuple[str, ...], np.ndarray]:
+    """A general walker's samples: ``t, step, q1 … qn, dq1 … dqn``, one torque column
+    per motor (``u1 … um``), ``energy``, the stance foot, hip and swing foot (world)."""
+    n = walker.n
+    torques = np.asarray(sim.torques, dtype=float).reshape(sim.t.size, -1)
+    pts = walker.points_world(sim.q, ("hip", "swing_foot"), sim.stance_foot)
+    columns = ("t", "step", *(f"q{i + 1}" for i in range(n)),
+               *(f"dq{i + 1}" for i in range(n)),
+               *(f"u{j + 1}" for j in range(torques.shape[1])), "energy", "stance_foot_x",
+               "stance_foot_y", "hip_x", "hip_y", "swing_foot_x", "swing_foot_y")
+    table = np.column_stack([sim.t, sim.step, sim.q, sim.dq, torques, sim.energy,
+                             sim.stance_foot, pts[:, 0], pts[:, 1]])
+    return columns, table
+
+
 TASKS: dict[str, Callable[..., Any]] = {
     "library_build": run_library_build, "library_check": run_library_check,
-    "library_detail": run_library_detail, "plan": run_plan, "plan_execute": run_execute,
+    "library_detail": run_library_detail, "library_walker": run_library_walker,
+    "plan": run_plan, "plan_execute": run_execute,
 }
