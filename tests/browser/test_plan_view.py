@@ -1,5 +1,6 @@
 """The Plan tab tells why: the planners' reasons when no plan is found, every plan found
-drawn with the goal and a legend, and which walker the primitive library is for.
+drawn with the goal and a legend, and which walker the primitive library is for (the Plan
+tab plans for the walker picked in the Walkers tab; the default library is heavy_hip's).
 """
 
 import pytest
@@ -11,6 +12,7 @@ from tests.ui_helpers import (
     scenario,
     scenario_url,
     shot,
+    wait_for,
 )
 
 if chromium() is None:
@@ -27,9 +29,17 @@ HARD = {"generator": "random_blocks", "seed": 3, "length": 5, "block_length": [0
 VIZ = False
 
 
-def _planned(page) -> str:
+def _pick_the_librarys_walker(page) -> None:
+    """On the Plan tab, pick the selected library's walker in Walkers (its button)."""
     page.click("#tab-plan")
     page.wait_for_selector("#plan-library option", state="attached", timeout=60_000)
+    if page.get_attribute("#plan-library-walker", "data-match") != "true":
+        page.click("#plan-pick-walker")
+        page.wait_for_selector("#plan-library-walker[data-match=true]")
+
+
+def _planned(page) -> str:
+    _pick_the_librarys_walker(page)
     page.click("#plan-run")
     page.wait_for_selector("#view-plan[data-state]", timeout=120_000)
     return page.get_attribute("#view-plan", "data-state")
@@ -86,23 +96,40 @@ def test_every_plan_found_is_drawn_with_the_goal_and_a_legend(browser, server):
 def test_the_library_names_its_walker_and_one_is_built_for_the_chosen_walker(browser, server):
     page, rec = open_page(browser, server)
     try:
-        assert page.input_value("#model-preset") == "goswami"
+        page.click("#tab-walkers")
+        page.wait_for_selector("#walker-panel[data-walker=rabbit]", timeout=60_000)
         page.click("#tab-plan")
         page.wait_for_selector("#plan-library option", state="attached", timeout=60_000)
         note = page.wait_for_selector("#plan-library-walker:not([hidden])")
         assert note.get_attribute("data-match") == "false"
         assert note.get_attribute("data-walker") == "heavy_hip"
-        assert "for heavy_hip, not for goswami" in note.text_content()
-        assert page.text_content("#plan-build") == "Build a library for goswami"
+        assert "for heavy_hip, not for rabbit" in note.text_content()
+        assert page.text_content("#plan-build") == "Build a library for rabbit"
+        assert page.text_content("#plan-pick-walker") == "Pick heavy_hip in Walkers"
+        # Planning rabbit with heavy_hip's library is refused, and the page says why.
+        page.click("#plan-run")
+        wait_for(lambda: "belongs to walker 'heavy_hip'" in page.text_content("#view-plan"),
+                 timeout=60, what="the server's refusal")
+        assert rec.posted("/api/plan")[-1]["model"] == "rabbit"
         shot(page, "fix6_library_for_another_walker_1280.png")
+        page.click("#tab-walkers")
+        page.select_option("#walker-pick", "goswami")
+        page.click("#tab-plan")
+        page.wait_for_selector("#plan-library-walker:not([hidden])")
+        assert "for heavy_hip, not for goswami" in page.text_content("#plan-library-walker")
+        assert page.text_content("#plan-build") == "Build a library for goswami"
         page.click("#plan-build")
         page.wait_for_selector("#plan-library-walker[data-match=true]", timeout=180_000)
         assert "primitives" in page.text_content("#view-plan .job-text")
         built = rec.posted("/api/libraries")[-1]
-        assert built["model"] == scenario(page)["model"]["parameters"]
+        assert built["model"] == "goswami" and "spec" in built
         assert "for goswami" in page.text_content("#plan-library-walker")
-        assert _planned(page) in ("planned", "no-plan")
-        assert rec.posted("/api/plan")[-1]["library"] == page.input_value("#plan-library")
+        page.click("#plan-run")
+        page.wait_for_selector("#view-plan[data-state]", timeout=120_000)
+        assert page.get_attribute("#view-plan", "data-state") in ("planned", "no-plan")
+        sent = rec.posted("/api/plan")[-1]
+        assert sent["library"] == page.input_value("#plan-library")
+        assert sent["model"] == "goswami"
         shot(page, "fix6_library_for_the_chosen_walker_1280.png")
     finally:
         page.close()

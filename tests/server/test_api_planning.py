@@ -371,3 +371,23 @@ def test_bad_execute_requests(client, body, field, text):
     r = client.post("/api/plan/execute", json={"goal": {"x": 1.0}, **body})
     assert r.status_code in (404, 422), r.text
     assert r.json()["message"].startswith(field) and text in r.json()["message"]
+
+
+def test_a_library_stored_before_libraries_named_their_walker_is_the_compass_gaits(client):
+    """A row whose summary has no walker (stored by an older server) holds a compass gait's
+    parameters: it is listed with that walker, and planning checks it."""
+    import shutil
+    import time
+
+    services = client.app.state.services
+    default = services.libraries.get("default")
+    old = {k: v for k, v in default.summary.items() if k != "walker"}
+    shutil.copyfile(default.path, services.libraries.new_path("older"))
+    services.libraries.add("older", "from an older server", old, time.time())
+    listed = {i["id"]: i for i in client.get("/api/libraries").json()}
+    assert listed["older"]["walker"] == listed["default"]["walker"]
+    assert listed["older"]["walker"]["preset"] == "heavy_hip"
+    r = client.post("/api/plan", json={"library": "older", "model": "rabbit",
+                                       "goal": {"steps": 2}})
+    assert r.status_code == 422
+    assert "library 'older' belongs to walker 'heavy_hip'" in r.json()["message"]
