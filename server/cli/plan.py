@@ -3,13 +3,15 @@
 Both read the REST API's request bodies into its own pydantic models, as the other
 commands do (:mod:`server.cli.scenario`):
 
-- ``library build --spec FILE``: the body of ``POST /api/libraries`` (``model`` and
-  ``spec``; flags override the spec's fields), saved as ``.npz``;
+- ``library build --spec FILE``: the body of ``POST /api/libraries`` (``model``, and
+  ``spec`` for a compass gait or ``walker_spec`` for any other walker; flags override
+  their fields), saved as ``.npz`` with the walker;
 - ``plan --scenario FILE``: the body of ``POST /api/plan`` (``"kind": "plan"``; with
   ``--execute``, of ``POST /api/plan/execute``) with the library of ``--library
   FILE.npz`` (or one built first from ``--build-library FILE``, a ``POST /api/libraries``
   body) in place of the body's ``library`` id, run by the API's planning tasks
-  (:mod:`server.compute.tasks.planning`).
+  (:mod:`server.compute.tasks.planning`); a ``model`` in the body must be the library's
+  walker, as the API requires.
 
 The JSON written is the API's result (``PlanResult``, ``ExecutionResult``) without its
 ``result_id``; the CSV is its table (a row per step; an execution's walk samples).

@@ -379,15 +379,19 @@ def test_a_library_stored_before_libraries_named_their_walker_is_the_compass_gai
     import shutil
     import time
 
+    from server.api.access import owner_of
+
+    me = {"x-client-id": "older-library-owner"}
     services = client.app.state.services
     default = services.libraries.get("default")
     old = {k: v for k, v in default.summary.items() if k != "walker"}
     shutil.copyfile(default.path, services.libraries.new_path("older"))
-    services.libraries.add("older", "from an older server", old, time.time())
-    listed = {i["id"]: i for i in client.get("/api/libraries").json()}
+    services.libraries.add("older", "from an older server", old, time.time(),
+                           owner_of(me["x-client-id"]))
+    listed = {i["id"]: i for i in client.get("/api/libraries", headers=me).json()}
     assert listed["older"]["walker"] == listed["default"]["walker"]
     assert listed["older"]["walker"]["preset"] == "heavy_hip"
-    r = client.post("/api/plan", json={"library": "older", "model": "rabbit",
-                                       "goal": {"steps": 2}})
+    r = client.post("/api/plan", headers=me, json={"library": "older", "model": "rabbit",
+                                                   "goal": {"steps": 2}})
     assert r.status_code == 422
     assert "library 'older' belongs to walker 'heavy_hip'" in r.json()["message"]

@@ -4,8 +4,12 @@ a library used with another walker is a 422 naming the library's walker.
 
 The library is small (one step length, three height changes, two shapes: 18 primitives),
 but its optimal flat gait takes about a minute, and the test builds it twice (the server's
-job, and gaitcore directly in this process, at the same time): the module is slow. Both
-builds are deterministic, so the comparisons are exact.
+job, and gaitcore directly in this process, at the same time): the module is slow. The
+two builds agree to the gait optimiser's convergence, not to the bit (the server's
+workers run BLAS on one thread, this process on several: the sums round differently and
+SLSQP stops a few 1e-9 apart), so the library's contents are compared to 1e-6; plans and
+executions are compared exactly with gaitcore's on the server's own library file (given
+the library, planning and simulation are deterministic).
 """
 
 import json
@@ -50,7 +54,9 @@ SPEC = GaitLibrarySpec(step_lengths=(0.3,), height_changes=(-0.05, 0.0, 0.05),
 COURSE = {"generator": "random_blocks", "seed": 7, "length": 5.0,
           "height_change": [-0.05, 0.05], "height_step": 0.05, "max_height": 0.05}
 GOAL = {"x": 1.5}
-NAN_EQUAL = ("z_lo", "z_hi", "gamma_f", "psi_f", "theta0", "thetaf", "coefficients",
+#: The owner of the library before and after the restart (built libraries are per owner).
+CLIENT = "walker-planning-tests"
+NAN_EQUAL = ("delta", "z_lo", "z_hi", "gamma_f", "psi_f", "theta0", "thetaf", "coefficients",
              "theta_table", "gamma_table", "psi_table", "torque_z", "torque_0", "kinetic_f",
              "potential_f", "foot_path", "touchdown_from")
 
@@ -75,6 +81,7 @@ def built(data_dir):
     """The job's events and final state, and the same library built by gaitcore here,
     while the server builds it; then the server stops."""
     with make_client(settings(data_dir)) as c:
+        c.headers["x-client-id"] = CLIENT
         r = c.post("/api/libraries", json={"model": "rabbit", "walker_spec": WALKER_SPEC,
                                             "name": "rabbit, small"})
         assert r.status_code == 202, r.text
@@ -86,8 +93,9 @@ def built(data_dir):
 
 @pytest.fixture(scope="module")
 def client(data_dir, built):
-    """The server started again on the same data directory (a restart)."""
+    """The server started again on the same data directory (a restart), the same owner."""
     with make_client(settings(data_dir)) as c:
+        c.headers["x-client-id"] = CLIENT
         yield c
 
 
@@ -98,7 +106,19 @@ def library_id(built):
 
 @pytest.fixture(scope="module")
 def direct(built):
+    """The same spec built by gaitcore in this process (independently)."""
     return built[2]
+
+
+@pytest.fixture(scope="module")
+def served(client, library_id):
+    """The server's library, read from its file (with its walker checked)."""
+    path = client.app.state.services.libraries.get(library_id).path
+    return PrimitiveLibrary.load(path, walker=walker_preset("rabbit"))
+
+
+#: Agreement of two builds of one library: the optimiser's convergence (module docstring).
+BUILDS = dict(rtol=1e-6, atol=1e-9)
 
 
 def default_start(lib) -> PlanStart:
@@ -130,31 +150,35 @@ def test_the_library_survives_a_restart_listed_with_its_walker(client, library_i
     assert info["spec"]["step_lengths"] == [0.3] and info["spec"]["shapes"] == [1.0, 1.5]
     assert info["size"] == len(direct) and info["feasible"] == int(direct.feasible.sum())
     assert info["configurations"] == direct.configurations.tolist()
-    assert info["delta"] == direct.delta.tolist()
+    np.testing.assert_allclose(info["delta"], direct.delta, **BUILDS)
     # The form is the Walkers tab's: the description of the rabbit preset.
     rabbit = next(d for d in client.get("/api/walkers").json() if d["preset"] == "rabbit")
     assert info["walker"]["form"] == rabbit["form"]
     assert listed["default"]["walker"]["preset"] == "heavy_hip"
     detail = client.get(f"/api/libraries/{library_id}").json()["primitives"]
-    assert detail["z_lo"] == [v if math.isfinite(v) else None for v in direct.z_lo.tolist()]
+    np.testing.assert_allclose([np.nan if v is None else v for v in detail["z_lo"]],
+                               direct.z_lo, **BUILDS)
 
 
-def test_the_servers_file_is_gaitcores_library_with_its_walker(client, library_id, direct):
-    path = client.app.state.services.libraries.get(library_id).path
-    lib = PrimitiveLibrary.load(path, walker=walker_preset("rabbit"))
+def test_the_servers_file_is_gaitcores_library_with_its_walker(served, direct):
     for name in PrimitiveLibrary._ARRAYS:
-        a, b = getattr(lib, name), getattr(direct, name)
-        assert np.array_equal(a, b, equal_nan=name in NAN_EQUAL), name
-    assert np.array_equal(lib.outputs, direct.outputs) and lib.spec == direct.spec
+        a, b = getattr(served, name), getattr(direct, name)
+        if name in NAN_EQUAL:
+            np.testing.assert_allclose(a, b, equal_nan=True, err_msg=name, **BUILDS)
+        else:
+            assert np.array_equal(a, b), name
+    assert np.array_equal(served.outputs, direct.outputs) and served.spec == direct.spec
+    with pytest.raises(ValueError, match="made for walker 'rabbit'"):
+        served.check_walker(walker_preset("three_link"))
 
 
-def test_a_rabbit_plan_over_blocks_is_gaitcores(client, library_id, direct):
+def test_a_rabbit_plan_over_blocks_is_gaitcores(client, library_id, served):
     body = {"library": library_id, "model": "rabbit", "terrain": COURSE, "goal": GOAL,
             "planner": "best_first_viability"}
     r = client.post("/api/plan", json=body)
     assert r.status_code == 200, r.text
     got = r.json()
-    p = plan(direct, course(), default_start(direct), Goal(x=GOAL["x"]),
+    p = plan(served, course(), default_start(served), Goal(x=GOAL["x"]),
              planner="best_first_viability")
     assert got["status"] == p.status.value == "success", got["message"]
     assert got["primitives"] == p.primitives.tolist()
@@ -169,7 +193,7 @@ def test_a_rabbit_plan_over_blocks_is_gaitcores(client, library_id, direct):
 
 
 def test_a_rabbit_execution_walks_like_gaitcore_and_is_a_walk_of_five_links(client, library_id,
-                                                                           direct):
+                                                                           served):
     body = {"library": library_id, "model": "rabbit", "terrain": COURSE, "goal": GOAL,
             "planner": "best_first_viability", "horizon": 4}
     r = client.post("/api/plan/execute", json=body)
@@ -178,7 +202,7 @@ def test_a_rabbit_execution_walks_like_gaitcore_and_is_a_walk_of_five_links(clie
     job = client.get(f"/api/jobs/{r.json()['id']}").json()
     assert job["status"] == "succeeded", job
     got = client.get(f"/api/results/{job['result_id']}.json").json()
-    run = execute(direct, course(), default_start(direct), Goal(x=GOAL["x"]),
+    run = execute(served, course(), default_start(served), Goal(x=GOAL["x"]),
                   planner="best_first_viability", horizon=4, walker=walker_preset("rabbit"))
     assert got["status"] == run.status.value == "success", got["message"]
     assert got["footholds"] == run.footholds.tolist()
@@ -241,11 +265,11 @@ def test_bad_walker_library_requests_are_422(client, body, field, text):
 
 # -- the command line --------------------------------------------------------------------
 def test_the_cli_plans_and_executes_the_rabbit_scenario_as_the_api_does(client, library_id,
-                                                                       direct, tmp_path):
+                                                                       served, tmp_path):
     """``gait-explorer plan`` with the scenario file (a POST /api/plan body) and the
     library's file answers the API's result for the same body."""
     scenario = json.loads((SCENARIOS / "rabbit_plan.json").read_text())
-    path = direct.save(tmp_path / "rabbit.npz")
+    path = served.save(tmp_path / "rabbit.npz")
     out = cli("plan", "--scenario", SCENARIOS / "rabbit_plan.json", "--library", path,
               "-o", tmp_path / "plan.json")
     assert out.returncode == 0, out.stderr
