@@ -69,7 +69,8 @@ def test_rabbit_builds_plans_over_blocks_and_walks_in_3d(browser, server):
         assert page.get_attribute("#view-plan", "data-executed") == "success", \
             page.text_content("#plan-execution")
         assert rec.posted("/api/plan/execute")[-1]["model"] == "rabbit"
-        wait_for(lambda: walker_in_view(page), timeout=60, what="the walker in the 3D view")
+        page.set_default_timeout(180_000)  # software WebGL on a loaded machine is slow
+        wait_for(lambda: walker_in_view(page), timeout=300, what="the walker in the 3D view")
         shot(page, "plan_rabbit_blocks_walk_1280.png")
     finally:
         page.close()

@@ -7,7 +7,7 @@ but its optimal flat gait takes about a minute, and the test builds it twice (th
 job, and gaitcore directly in this process, at the same time): the module is slow. The
 two builds agree to the gait optimiser's convergence, not to the bit (the server's
 workers run BLAS on one thread, this process on several: the sums round differently and
-SLSQP stops a few 1e-9 apart), so the library's contents are compared to 1e-6; plans and
+SLSQP stops ~1e-8 apart), so the library's contents are compared to 1e-5; plans and
 executions are compared exactly with gaitcore's on the server's own library file (given
 the library, planning and simulation are deterministic).
 """
@@ -117,8 +117,24 @@ def served(client, library_id):
     return PrimitiveLibrary.load(path, walker=walker_preset("rabbit"))
 
 
-#: Agreement of two builds of one library: the optimiser's convergence (module docstring).
-BUILDS = dict(rtol=1e-6, atol=1e-9)
+#: Agreement of two builds of one library: the optimiser's convergence (module docstring;
+#: the Bézier coefficients differ by ~3e-8 rad, the intervals by ~1e-7 relative).
+BUILDS = dict(rtol=1e-5, atol=1e-6)
+#: The same for a whole table, relative to its largest entry (torques near a zero
+#: crossing differ by ~6e-6 N·m out of ~40).
+SCALED = 1e-5
+
+
+def assert_builds_agree(a: np.ndarray, b: np.ndarray, name: str) -> None:
+    """Two builds' arrays: NaN and infinities at the same places, the rest within
+    :data:`SCALED` of the array's largest magnitude."""
+    a, b = np.asarray(a, dtype=float), np.asarray(b, dtype=float)
+    finite = np.isfinite(b)
+    assert np.array_equal(finite, np.isfinite(a)), name
+    assert np.array_equal(a[~finite], b[~finite], equal_nan=True), name
+    if finite.any():
+        scale = float(np.abs(b[finite]).max()) or 1.0
+        assert float(np.abs(a[finite] - b[finite]).max()) <= SCALED * scale, name
 
 
 def default_start(lib) -> PlanStart:
@@ -164,7 +180,7 @@ def test_the_servers_file_is_gaitcores_library_with_its_walker(served, direct):
     for name in PrimitiveLibrary._ARRAYS:
         a, b = getattr(served, name), getattr(direct, name)
         if name in NAN_EQUAL:
-            np.testing.assert_allclose(a, b, equal_nan=True, err_msg=name, **BUILDS)
+            assert_builds_agree(a, b, name)
         else:
             assert np.array_equal(a, b), name
     assert np.array_equal(served.outputs, direct.outputs) and served.spec == direct.spec
