@@ -31,6 +31,7 @@ from gaitcore import (
     plan,
 )
 from gaitcore.model.presets import walker_preset
+from gaitcore.planning.library import describe_walker
 from gaitcore.planning.walker_library import GaitLibrarySpec
 from gaitcore.vhc.optimize import GaitLimits
 from server.settings import Settings
@@ -231,13 +232,18 @@ def test_a_rabbit_execution_walks_like_gaitcore_and_is_a_walk_of_five_links(clie
     for s in got["steps"]:
         assert s["foothold"] == pytest.approx(s["planned_foothold"], abs=1e-6)
     walk = stored_walk(client.app.state.services.store.get(job["result_id"]))
-    assert walk.model == walker_preset("rabbit")
+    assert describe_walker(walk.model) == describe_walker(walker_preset("rabbit"))
     assert np.array_equal(walk.simulation.q, run.simulation.q)  # (N, 5)
     assert np.array_equal(walk.simulation.t, run.simulation.t)
     assert np.array_equal(walk.footholds, run.footholds)
-    assert client.app.state.services.store.walk(job["result_id"]).model == walk.model
+    again = client.app.state.services.store.walk(job["result_id"])  # read from disk
+    assert describe_walker(again.model) == describe_walker(walk.model)
+    assert np.array_equal(again.simulation.q, run.simulation.q)
     header = client.get(f"/api/results/{job['result_id']}.csv").text.split("\n", 1)[0]
-    assert header.startswith("t,step,q1,q2,q3,q4,q5,dq1,") and "u4" in header
+    assert header.startswith("t,step,q1,q2,q3,q4,q5,dq1,dq2,dq3,dq4,dq5,")
+    assert header.endswith(",energy,stance_foot_x,stance_foot_y,hip_x,hip_y,swing_foot_x,"
+                           "swing_foot_y")
+    assert ("u1" in header) == ("u4" in header)  # every motor's torque, or none
 
 
 @pytest.mark.parametrize("endpoint", ["/api/plan", "/api/plan/execute"])

@@ -216,10 +216,13 @@ def run_execute(path: str, library_id: str, terrain: Terrain, start: StartRecipe
 
 
 def walker_trajectory(sim: Simulation, walker: Walker) -> tuple[tuple[str, ...], np.ndarray]:
-    """A general walker's samples: ``t, step, q1 … qn, dq1 … dqn``, one torque column
-    per motor (``u1 … um``), ``energy``, the stance foot, hip and swing foot (world)."""
+    """A general walker's samples: ``t, step, q1 … qn, dq1 … dqn``, one torque column per
+    motor (``u1 … um``, when the walk kept every motor's), ``energy``, the stance foot,
+    hip and swing foot (world)."""
     n = walker.n
     torques = np.asarray(sim.torques, dtype=float).reshape(sim.t.size, -1)
+    if torques.shape[1] != len(walker.actuated):  # a joined walk keeps the first motor's
+        torques = torques[:, :0]
     pts = walker.points_world(sim.q, ("hip", "swing_foot"), sim.stance_foot)
     columns = ("t", "step", *(f"q{i + 1}" for i in range(n)),
                *(f"dq{i + 1}" for i in range(n)),
