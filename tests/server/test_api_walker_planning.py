@@ -277,7 +277,7 @@ def test_a_library_with_another_walker_is_422_naming_the_librarys(client, librar
       "points": {"hip": {"link": 0, "x": 1.0, "y": 0.0},
                  "swing_foot": {"link": 1, "x": 1.0, "y": 0.0}}}}, "body.model",
      "no mirror data"),
-    ({"model": "walker9"}, "body.model", "model must be a preset name"),
+    ({"model": "walker9"}, "body.model", "Input should be 'seed', 'goswami'"),
 ])
 def test_bad_walker_library_requests_are_422(client, body, field, text):
     r = client.post("/api/libraries", json=body)
