@@ -106,11 +106,16 @@ def _arrays_of_table(table: np.ndarray, columns: tuple[str, ...]) -> dict[str, n
     col = {name: i for i, name in enumerate(columns)}
     table = table.reshape(-1, len(columns))
     # A general walker's table has q1 … qn and dq1 … dqn (the compass gait's, q1 and q2).
-    names = {**WALK_ARRAYS, **{k: tuple(c for c in columns if re.fullmatch(rf"{k}\d+", c))
-                               for k in ("q", "dq")}}
+    names = {
+        **WALK_ARRAYS,
+        **{k: tuple(c for c in columns if re.fullmatch(rf"{k}\d+", c)) for k in ("q", "dq")},
+    }
     return {
-        name: (table[:, col[cs[0]]] if len(cs) == 1 and name not in ("q", "dq")
-               else table[:, [col[n] for n in cs]])
+        name: (
+            table[:, col[cs[0]]]
+            if len(cs) == 1 and name not in ("q", "dq")
+            else table[:, [col[n] for n in cs]]
+        )
         for name, cs in names.items()
     }
 
