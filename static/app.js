@@ -155,6 +155,7 @@ async function main() {
     designer.loadOutputs(e.detail.constraint, panels.walkers.spec());
     selectTab(store, "design");
   });
+  plan.useWalkers(panels.walkers); // Plan plans for the walker picked in Walkers
   wireScenario(store, panels);
   store.writeUrl();
   document.body.dataset.ready = "true";

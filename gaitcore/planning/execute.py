@@ -226,21 +226,23 @@ def _join(sims: list[Simulation], status: ExecutionStatus, message: str, q: np.n
     """One :class:`Simulation` from consecutive one-step runs (times and steps offset)."""
     t0, parts, records = 0.0, [], []
     for k, s in enumerate(sims):
-        parts.append((s.t + t0, s.q, s.dq, s.torque, s.energy, s.step + k, s.stance_foot))
+        parts.append((s.t + t0, s.q, s.dq, s.torque, s.torques, s.energy, s.step + k,
+                      s.stance_foot))
         for r in s.steps:
             records.append(dataclasses.replace(r, index=k, t_start=r.t_start + t0,
                                                t_impact=r.t_impact + t0))
         t0 += s.t_final
     if not parts:
         empty = np.empty((0, 2))
-        parts = [(np.empty(0), empty, empty, np.empty(0), np.empty(0), np.empty(0, int), empty)]
-    t, qs, dqs, u, e, step, feet = (np.concatenate(c) for c in zip(*parts, strict=True))
+        parts = [(np.empty(0), empty, empty, np.empty(0), np.empty((0, 1)), np.empty(0),
+                  np.empty(0, int), empty)]
+    t, qs, dqs, u, us, e, step, feet = (np.concatenate(c) for c in zip(*parts, strict=True))
     sim_status = WalkStatus.STEPS_DONE if status is ExecutionStatus.SUCCESS else (
         sims[-1].status if sims else WalkStatus.STEPS_DONE)
     foot = sims[-1].stance_foot_final if sims else np.zeros(2)
     return Simulation(status=sim_status, message=message, steps=tuple(records), t=t, q=qs,
-                      dq=dqs, torque=u, energy=e, step=step, stance_foot=feet, q_final=q,
-                      dq_final=dq, stance_foot_final=foot, t_final=t0)
+                      dq=dqs, torque=u, torques=us, energy=e, step=step, stance_foot=feet,
+                      q_final=q, dq_final=dq, stance_foot_final=foot, t_final=t0)
 
 
 __all__ = ["ExecutedStep", "Execution", "ExecutionStatus", "execute", "perturbed",

@@ -86,6 +86,7 @@ def test_the_default_library_is_the_spec_built_by_gaitcore(client, library, data
     assert info["configurations"] == library.configurations.tolist()
     assert info["delta"] == library.delta.tolist()
     assert info["spec"]["grid"] == 301 and len(info["spec"]["shapes"]) == 4
+    assert info["walker"]["preset"] == "heavy_hip" and info["walker"]["links"] == 2
     assert (data_dir / cache_name(PLANNING_MODEL, SPEC)).is_file()
 
 
@@ -237,6 +238,25 @@ def test_the_start_by_index_and_speed_is_the_default_start(client):
     assert same["primitives"] == default["primitives"] and same["start"] == s
 
 
+def test_the_librarys_own_walker_plans_as_no_walker_does_and_another_is_422(client):
+    body = {"terrain": COURSE, "goal": {"x": 3.0}}
+    plain = client.post("/api/plan", json=body).json()
+    for model in ("heavy_hip", {"kind": "compass", **PLANNING_MODEL.to_dict()},
+                  PLANNING_MODEL.to_dict()):
+        r = client.post("/api/plan", json={**body, "model": model})
+        assert r.status_code == 200, r.text
+        same = r.json()
+        assert {k: v for k, v in same.items() if k not in ("result_id", "wall_time")} == {
+            k: v for k, v in plain.items() if k not in ("result_id", "wall_time")}
+    for endpoint in ("/api/plan", "/api/plan/execute"):
+        r = client.post(endpoint, json={**body, "model": "goswami"})
+        assert r.status_code == 422, r.text
+        message = r.json()["message"]
+        assert message.startswith("body.model: library 'default' belongs to walker "
+                                  "'heavy_hip'"), message
+        assert "made for walker 'compass' (2 links, 50 kg)" in message
+
+
 def test_no_plan_is_a_result_not_an_error(client, library):
     wall = {"kind": "blocks", "edges": [-5.0, 0.0, 10.0], "heights": [0.0, 0.3]}
     r = client.post("/api/plan", json={"terrain": wall, "goal": {"x": 2.0}})
@@ -351,3 +371,27 @@ def test_bad_execute_requests(client, body, field, text):
     r = client.post("/api/plan/execute", json={"goal": {"x": 1.0}, **body})
     assert r.status_code in (404, 422), r.text
     assert r.json()["message"].startswith(field) and text in r.json()["message"]
+
+
+def test_a_library_stored_before_libraries_named_their_walker_is_the_compass_gaits(client):
+    """A row whose summary has no walker (stored by an older server) holds a compass gait's
+    parameters: it is listed with that walker, and planning checks it."""
+    import shutil
+    import time
+
+    from server.api.access import owner_of
+
+    me = {"x-client-id": "older-library-owner"}
+    services = client.app.state.services
+    default = services.libraries.get("default")
+    old = {k: v for k, v in default.summary.items() if k != "walker"}
+    shutil.copyfile(default.path, services.libraries.new_path("older"))
+    services.libraries.add("older", "from an older server", old, time.time(),
+                           owner_of(me["x-client-id"]))
+    listed = {i["id"]: i for i in client.get("/api/libraries", headers=me).json()}
+    assert listed["older"]["walker"] == listed["default"]["walker"]
+    assert listed["older"]["walker"]["preset"] == "heavy_hip"
+    r = client.post("/api/plan", headers=me, json={"library": "older", "model": "rabbit",
+                                                   "goal": {"steps": 2}})
+    assert r.status_code == 422
+    assert "library 'older' belongs to walker 'heavy_hip'" in r.json()["message"]
