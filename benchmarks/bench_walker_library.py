@@ -41,8 +41,12 @@ from gaitcore.planning.walker_library import (
 from gaitcore.vhc.optimize import GaitLimits
 
 SPECS = {
-    "rabbit": GaitLibrarySpec(torque_limit=150.0, limits=GaitLimits(
-        mu=0.6, min_clearance=0.1, torque_limits=150.0)),
+    # Four step lengths, the torso leaned back, upright and forward (speeds to choose
+    # from), and the hip lowered with a lower foothold (less height to fall through).
+    "rabbit": GaitLibrarySpec(step_lengths=(0.25, 0.3, 0.35, 0.4),
+                              shapes=((1.0, -0.15), (1.0, 0.0), (1.0, 0.15)), hip_drop=1.0,
+                              torque_limit=150.0, limits=GaitLimits(
+                                  mu=0.6, min_clearance=0.1, torque_limits=150.0)),
     "three_link": GaitLibrarySpec(speed=0.5, limits=GaitLimits(swing_path=False)),
 }
 RUN_UP = 3.0

@@ -88,7 +88,9 @@ def start_state(library: PrimitiveLibrary, configuration: int, z: float
                 ) -> tuple[np.ndarray, np.ndarray]:
     """The post-impact state of a walker that landed in ``configuration`` with
     ``θ̇⁺² = z``: on every successor's constraint, since they share start and slope."""
-    k = int(library.successors(configuration)[0])
+    ks = library.successors(configuration)
+    feasible = ks[library.feasible[ks]]
+    k = int(feasible[0] if feasible.size else ks[0])
     c = library.constraint(k)
     if library.outputs is not None:  # a general walker: the successors' common start
         return c.state(c.theta_plus, math.sqrt(z))

@@ -76,15 +76,20 @@ class Footholds:
         same booleans, many times faster; piecewise-flat terrain only (else :meth:`swing`)."""
         if not self.piecewise_flat:
             return self.swing(ks, x, h, x_new, h_new)
-        lib, r = self.lib, self.rules
-        breaks, at_break, between, tops = self._step_function()
         return swing_ok(np.ascontiguousarray(ks, dtype=np.int64), float(x), float(h),
                         np.ascontiguousarray(x_new, dtype=float),
-                        np.ascontiguousarray(h_new, dtype=float), *self._paths(),
-                        lib.touchdown_from, self._reach(), self._clears_flat(),
-                        float(r.min_step_length), float(r.clearance),
-                        float(r.height_tolerance), float(lib.spec.min_step_length), breaks,
-                        at_break, between, self.risers, self.steps, tops)
+                        np.ascontiguousarray(h_new, dtype=float), *self.kernel_arguments())
+
+    def kernel_arguments(self) -> tuple:
+        """What the compiled swing check takes after the candidates and stances: the
+        library's paths and per-primitive tables, the rules, and the terrain as a step
+        function (:func:`~gaitcore.planning.kernels.swing_ok`)."""
+        lib, r = self.lib, self.rules
+        breaks, at_break, between, tops = self._step_function()
+        return (*self._paths(), lib.touchdown_from, self._reach(), self._clears_flat(),
+                float(r.min_step_length), float(r.clearance), float(r.height_tolerance),
+                float(lib.spec.min_step_length), breaks, at_break, between, self.risers,
+                self.steps, tops)
 
     def _paths(self) -> tuple[np.ndarray, np.ndarray]:
         cache = self.lib._cache

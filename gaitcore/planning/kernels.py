@@ -155,10 +155,21 @@ def union_into(owner, lo, hi, z_lo, z_hi, out, max_intervals):
             count += 1
     glo = np.empty(count + 1)
     ghi = np.empty(count + 1)
-    for a in range(out.shape[0]):
-        idx = np.nonzero(c_own[:count] == a)[0]
-        if idx.size == 0:
-            continue
+    # The rows of each owner, by a counting sort on the owner (the union of one owner's
+    # intervals does not depend on their order).
+    n_own = out.shape[0]
+    first = np.zeros(n_own + 1, dtype=np.int64)
+    for r in range(count):
+        first[c_own[r] + 1] += 1
+    for a in range(n_own):
+        first[a + 1] += first[a]
+    fill = first[:-1].copy()
+    by_owner = np.empty(count, dtype=np.int64)
+    for r in range(count):
+        by_owner[fill[c_own[r]]] = r
+        fill[c_own[r]] += 1
+    for a in range(n_own):
+        idx = by_owner[first[a]:first[a + 1]]
         mine_lo, mine_hi = c_lo[idx], c_hi[idx]
         g = 0
         for t in np.argsort(mine_lo):
@@ -184,4 +195,73 @@ def union_into(owner, lo, hi, z_lo, z_hi, out, max_intervals):
     return exact
 
 
-__all__ = ["contact", "swing_ok", "union_into"]
+@njit(cache=True, error_model="numpy")
+def backward_into(i_from, i_to, positions, quantum, lengths, heights, ground, landing, ks,
+                  starts, ends, z_lo, z_hi, gamma, psi, delta2, px, py, touchdown_from,
+                  reach, clears_flat, ms_rule, clearance, tol, ms_spec, breaks, at_break,
+                  between, risers, steps, step_tops, sets, moves, counts):
+    """The viability map's backward recursion over footholds ``i_from, i_from − 1, …,
+    i_to`` (docs/theory.md §11.3), the loop of ``viability_map`` compiled: per foothold,
+    the configurations whose landing is on the lattice, viable and valid, the swing
+    checks of their primitives (:func:`swing_ok`, one batch as there), the preimages of
+    the successors' sets and their union (:func:`union_into`). Writes ``sets[i]``, the
+    valid moves' positions in ``ks`` into ``moves[i − i_to, :counts[i − i_to]]``, and
+    returns False if some union needed an enlargement. The same operations in the same
+    order as the numpy path, so the same floats."""
+    exact = True
+    n_pos, n_cfg = positions.size, lengths.size
+    m = sets.shape[2]
+    j_of = np.empty(n_cfg, dtype=np.int64)
+    ok = np.empty(n_cfg, dtype=np.bool_)
+    x_new = np.empty(n_cfg)
+    sel = np.empty(ks.size, dtype=np.int64)
+    for i in range(i_from, i_to - 1, -1):
+        counts[i - i_to] = 0
+        x = positions[i]
+        anyok = False
+        for c in range(n_cfg):
+            x_new[c] = x + lengths[c]
+            j = _left(positions, x_new[c] - quantum)
+            j = min(max(j, 0), n_pos - 1)
+            j_of[c] = j
+            ok[c] = abs(positions[j] - x_new[c]) <= quantum and not math.isnan(
+                sets[j, c, 0, 0])
+            anyok = anyok or ok[c]
+        if not anyok:
+            continue
+        h = ground[i]
+        n = 0
+        for c in range(n_cfg):
+            ok[c] = ok[c] and landing[i, c]
+        for r in range(ks.size):
+            if ok[ends[r]]:
+                sel[n] = r
+                n += 1
+        cand = sel[:n]
+        e = ends[cand]
+        xs = np.empty(n)
+        hs = np.empty(n)
+        for t in range(n):
+            xs[t] = x_new[e[t]]
+            hs[t] = h + heights[e[t]]
+        passed = swing_ok(ks[cand], x, h, xs, hs, px, py, touchdown_from, reach,
+                          clears_flat, ms_rule, clearance, tol, ms_spec, breaks, at_break,
+                          between, risers, steps, step_tops)
+        good = cand[passed]
+        if good.size == 0:
+            continue
+        lo = np.empty((good.size, m))
+        hi = np.empty((good.size, m))
+        for t in range(good.size):
+            r = good[t]
+            c = ends[r]
+            j = j_of[c]
+            for q in range(m):
+                lo[t, q] = (sets[j, c, q, 0] / delta2[r] - psi[r]) / gamma[r]
+                hi[t, q] = (sets[j, c, q, 1] / delta2[r] - psi[r]) / gamma[r]
+            moves[i - i_to, t] = r
+        counts[i - i_to] = good.size
+        exact &= union_into(starts[good], lo, hi, z_lo[good], z_hi[good], sets[i], m)
+    return exact
+
+__all__ = ["backward_into", "contact", "swing_ok", "union_into"]

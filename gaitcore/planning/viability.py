@@ -27,11 +27,12 @@ from __future__ import annotations
 import math
 import time
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
 from gaitcore.planning.footholds import FootholdRules, Footholds
-from gaitcore.planning.kernels import union_into
+from gaitcore.planning.kernels import backward_into, union_into
 from gaitcore.planning.library import PrimitiveLibrary
 from gaitcore.terrain.profiles import Terrain
 
@@ -175,10 +176,13 @@ def viability_map(library: PrimitiveLibrary, terrain: Terrain, start_x: float,
     starts, ends = lib.start[ks].astype(np.int64), lib.end[ks]
     z_lo, z_hi = lib.z_lo[ks], lib.z_hi[ks]
     footholds = Footholds(lib, terrain, rules)
-    ground = terrain.height(positions)
+    ground = np.ascontiguousarray(terrain.height(positions), dtype=float)
     # Valid landings of every configuration from every foothold, in one call.
     landing = footholds.landing((positions[:, None] + lengths).ravel(),
                                 (ground[:, None] + heights).ravel()).reshape(n_pos, n_cfg)
+    if compiled and footholds.piecewise_flat:
+        return _compiled_map(lib, footholds, positions, float(target), ground, landing,
+                             deadline)
     exact = True
     moves: list[np.ndarray | None] = [np.empty(0, dtype=int)] * n_pos
     for i in range(n_pos - 1, -1, -1):
@@ -221,6 +225,47 @@ def viability_map(library: PrimitiveLibrary, terrain: Terrain, start_x: float,
         if owner.size:
             exact &= _merge(owner, lo[keep], hi[keep], sets[i])
     return ViabilityMap(positions=positions, sets=sets, target=float(target), exact=exact,
+                        moves=tuple(moves))
+
+
+_backward: Any = backward_into  # a numba dispatcher: its signature is the kernel's
+
+#: Footholds per call of the compiled recursion (the deadline is checked between calls).
+_CHUNK = 32
+
+
+def _compiled_map(lib: PrimitiveLibrary, footholds: Footholds, positions: np.ndarray,
+                  target: float, ground: np.ndarray, landing: np.ndarray,
+                  deadline: float | None) -> ViabilityMap:
+    """The recursion of :func:`viability_map` by :func:`~gaitcore.planning.kernels.
+    backward_into`, a chunk of footholds per call: the same sets, moves and flag."""
+    n_pos, n_cfg = positions.size, len(lib.configurations)
+    sets = np.full((n_pos, n_cfg, MAX_INTERVALS, 2), np.nan)
+    ks = np.flatnonzero(lib.feasible).astype(np.int64)
+    ends = lib.end[ks].astype(np.int64)
+    delta = lib.delta[ends]
+    table = (ks, lib.start[ks].astype(np.int64), ends, lib.z_lo[ks], lib.z_hi[ks],
+             lib.gamma_f[ks], lib.psi_f[ks], delta**2)
+    swing = footholds.kernel_arguments()
+    beyond = positions >= target - 1e-9
+    sets[beyond, :, 0] = (0.0, math.inf)
+    moves: list[np.ndarray | None] = [None] * n_pos
+    top = int(np.argmax(beyond)) if beyond.any() else n_pos   # first foothold at the goal
+    buffer = np.empty((_CHUNK, ks.size), dtype=np.int64)
+    counts = np.empty(_CHUNK, dtype=np.int64)
+    exact = True
+    lengths = np.ascontiguousarray(lib.configurations[:, 0])
+    heights = np.ascontiguousarray(lib.configurations[:, 1])
+    for hi in range(top - 1, -1, -_CHUNK):
+        if deadline is not None and time.perf_counter() > deadline:
+            raise TimeoutError(f"the viability map was not done by the deadline "
+                               f"({top - 1 - hi} of {n_pos} footholds)")
+        lo = max(0, hi - _CHUNK + 1)
+        exact &= _backward(hi, lo, positions, _QUANTUM, lengths, heights, ground,
+                               landing, *table, *swing, sets, buffer, counts)
+        for i in range(lo, hi + 1):
+            moves[i] = ks[buffer[i - lo, :counts[i - lo]]]
+    return ViabilityMap(positions=positions, sets=sets, target=target, exact=bool(exact),
                         moves=tuple(moves))
 
 

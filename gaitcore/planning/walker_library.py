@@ -58,7 +58,12 @@ class GaitLibrarySpec:
     Attributes:
         step_lengths: horizontal foot displacements [m], strictly increasing, > 0.
         height_changes: vertical foot displacements [m], strictly increasing.
-        shapes: scalings of the optimal gaits' inner bend, one primitive each per pair.
+        shapes: one primitive each per pair of configurations: a number scales the
+            optimal gaits' inner bend; a pair ``(bend, lean)`` also leans the torso
+            forward by ``lean`` [rad] through the inner columns (the stance hip turns by
+            ``lean``, the swing hip back by as much: the swing thigh keeps its angle).
+            A forward lean keeps the centre of mass ahead of the stance foot longer,
+            which gravity turns into speed; a backward lean brakes.
         speed: the optimiser's target speed [m/s] (None: free).
         limits: the optimiser's limits (friction, clearance, torque).
         mu: friction coefficient of the primitives' intervals (None: not checked).
@@ -69,6 +74,10 @@ class GaitLibrarySpec:
             far ahead of the stance foot [m].
         degree: Bézier degree of every output.
         pairs: explicit configurations instead of the grid (not supported: None).
+        hip_drop: the share of a step down's height change by which the pre-impact hip
+            comes down with the lower foothold, in [0, 1] (the stance knee bends). 0 moves
+            every joint least, as before; a step up always raises the hip with the
+            foothold.
     """
 
     step_lengths: tuple[float, ...] = (0.3, 0.35, 0.4)
@@ -83,17 +92,21 @@ class GaitLibrarySpec:
     min_step_length: float = 0.05
     degree: int = 5
     pairs: None = None
+    hip_drop: float = 0.0
 
     def __post_init__(self) -> None:
-        for name in ("step_lengths", "height_changes", "shapes"):
+        for name in ("step_lengths", "height_changes"):
             arr = np.asarray(getattr(self, name), dtype=float)
             if arr.ndim != 1 or arr.size < 1 or not np.all(np.isfinite(arr)):
                 raise ValueError(f"{name} must be a non-empty list of finite numbers")
-            if name != "shapes" and np.any(np.diff(arr) <= 0):
+            if np.any(np.diff(arr) <= 0):
                 raise ValueError(f"{name} must be strictly increasing, got {arr.tolist()}")
             object.__setattr__(self, name, tuple(float(v) for v in arr))
         if min(self.step_lengths) <= 0:
             raise ValueError("step_lengths must all be > 0")
+        object.__setattr__(self, "shapes", _shapes(self.shapes))
+        if not (isinstance(self.hip_drop, (int, float)) and 0.0 <= self.hip_drop <= 1.0):
+            raise ValueError(f"hip_drop must lie in [0, 1], got {self.hip_drop!r}")
         n = len(self.step_lengths) * len(self.height_changes)
         if n > MAX_CONFIGURATIONS:
             raise ValueError(f"at most {MAX_CONFIGURATIONS} configurations, got {n}")
@@ -116,7 +129,7 @@ class GaitLibrarySpec:
         out = {k: getattr(self, k) for k in ("step_lengths", "height_changes", "shapes",
                                              "speed", "mu", "min_normal_force",
                                              "torque_limit", "grid", "min_step_length",
-                                             "degree")}
+                                             "degree", "hip_drop")}
         lim = self.limits
         out["limits"] = {"mu": lim.mu, "min_clearance": lim.min_clearance,
                          "torque_limits": lim.torque_limits, "margin": lim.margin,
@@ -132,6 +145,21 @@ class GaitLibrarySpec:
         rest: dict[str, Any] = {k: tuple(v) if isinstance(v, list) else v
                                 for k, v in d.items()}
         return cls(limits=GaitLimits(**lim), **rest)
+
+
+def _shapes(shapes) -> tuple:
+    """``shapes`` as a tuple of floats (a bend's scaling) and ``(bend, lean)`` pairs."""
+    try:
+        out = tuple(float(v) if np.ndim(v) == 0 else (float(v[0]), float(v[1]))
+                    for v in shapes if np.ndim(v) == 0 or len(v) == 2)
+        ok = len(out) == len(shapes) and len(out) > 0 and bool(np.all(np.isfinite(
+            [x for v in out for x in np.atleast_1d(v)])))
+    except (TypeError, ValueError):
+        ok = False
+    if not ok:
+        raise ValueError("shapes must be a non-empty list of finite numbers (a bend's "
+                         "scaling) or (bend, lean) pairs")
+    return out
 
 
 @dataclass(frozen=True)
@@ -180,25 +208,28 @@ def optimal_gaits(walker: Walker, spec: GaitLibrarySpec, progress: Progress | No
     return gaits
 
 
-def _posture(walker: Walker, vc: VirtualConstraint, length: float, height: float
-             ) -> _Posture:
+def _posture(walker: Walker, vc: VirtualConstraint, length: float, height: float,
+             hip_drop: float = 0.0) -> _Posture:
     """The nearest posture to ``vc``'s pre-impact one with the swing foot at
     ``(length, height)`` and the landing leg's hip-to-foot length (as near as it can
-    be); the direction and bend of ``vc``."""
+    be), the hip raised with a higher foothold and lowered by ``hip_drop`` of a lower
+    one's drop; the direction and bend of ``vc``."""
     q0 = np.asarray(vc.end)
     hip0, foot0 = walker.points_world(q0, ("hip", "swing_foot"))
     reach = float(np.hypot(*(foot0 - hip0)))
-    rise = 10.0 if height > 0.0 else 0.0
+    rise = 10.0 if height > 0.0 or (height < 0.0 and hip_drop > 0.0) else 0.0
+    follow = 1.0 if height > 0.0 else hip_drop
 
     def residual(q):
         hip, foot = walker.points_world(q, ("hip", "swing_foot"))
         # The landing leg keeps its hip-to-foot length, and the hip rises with a raised
         # foothold: after the impact the new stance leg is as extended as on flat ground
         # and the hip as far behind it (else a step up starts crouched, with the hip far
-        # back, and needs much more speed to get over). Down, the joints change least.
+        # back, and needs much more speed to get over). Down, the joints change least,
+        # or the hip comes down by hip_drop of the drop (less height to fall through).
         return np.concatenate([100.0 * (foot - [length, height]),
                                [10.0 * (np.hypot(*(foot - hip)) - reach)],
-                               rise * (hip - hip0 - [0.0, height]), q - q0])
+                               rise * (hip - hip0 - [0.0, follow * height]), q - q0])
 
     q = least_squares(residual, q0, xtol=1e-14, ftol=1e-14, gtol=1e-14).x
     target = np.array([length, height])
@@ -215,6 +246,10 @@ def _posture(walker: Walker, vc: VirtualConstraint, length: float, height: float
     return _Posture(q=q, v=v / float(vc.c @ v), bend=_bend(vc))
 
 
+def _shape(shape) -> tuple[float, float]:
+    return (float(shape), 0.0) if np.ndim(shape) == 0 else (float(shape[0]), float(shape[1]))
+
+
 def _analyse(args) -> dict:
     """Everything the library stores about primitive ``(a → b)`` of shape ``s``."""
     walker, spec, a, b, s, pa, pb, h0, c = args
@@ -223,12 +258,19 @@ def _analyse(args) -> dict:
         draft = transition_constraint(walker, h0, c, pa.q, pa.v, pb.q, pb.v,
                                       np.zeros((h0.shape[0], spec.degree - 3)))
         coeffs = np.array(draft.coefficients)
-        coeffs[:, 2:spec.degree - 1] = _line(coeffs) + spec.shapes[s] * 0.5 * (pa.bend
-                                                                                + pb.bend)
+        bend, lean = _shape(spec.shapes[s])
+        coeffs[:, 2:spec.degree - 1] = _line(coeffs) + bend * 0.5 * (pa.bend + pb.bend)
+        coeffs[1:3, 2:spec.degree - 1] += np.array([[lean], [-lean]])
         vc = draft.with_coefficients(coeffs)
         zd = hybrid_zero_dynamics(walker, vc, num=spec.grid)
     except (ValueError, SingularConstraintError, np.linalg.LinAlgError):
         return row | {"feasible": False}
+    if not np.all(vc.tangent(zd.theta)[:, 0] > 0.0):
+        # The stance link turns back somewhere along the path while the phase advances
+        # (a crouched stance knee straightening): at any speed the walker's stance leg
+        # then rotates backwards, which the simulator ends as a failed step.
+        return row | {"feasible": False, "theta0": vc.theta_plus, "thetaf": vc.theta_minus,
+                      "coefficients": vc.coefficients}
     limits = None if spec.torque_limit is None else np.full(h0.shape[0], spec.torque_limit)
     iv = hzd_admissible_interval(zd, torque_limits=limits,
                                  min_normal_force=spec.min_normal_force, mu=spec.mu)
@@ -269,7 +311,8 @@ def build_walker_library(walker: Walker, spec: GaitLibrarySpec | None = None, *,
                          f"{len(gaits)}")
     configs = spec.configurations
     n_h = len(spec.height_changes)
-    postures = [_posture(walker, gaits[i // n_h], *configs[i]) for i in range(len(configs))]
+    postures = [_posture(walker, gaits[i // n_h], float(configs[i, 0]), float(configs[i, 1]),
+                         spec.hip_drop) for i in range(len(configs))]
     h0, c = np.asarray(gaits[0].H0), np.asarray(gaits[0].c)
     n = len(configs)
     jobs = [(walker, spec, a, b, s, postures[a], postures[b], h0, c) for a in range(n)
