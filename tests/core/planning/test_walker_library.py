@@ -2,8 +2,8 @@
 closed forms against a direct analysis, persistence with the walker, and plans verified
 by re-evaluating the closed form from scratch.
 
-The library is small (two step lengths, three height changes, two shapes: 72
-primitives) and its two optimal gaits take a minute or two, so the module is slow.
+The library is small (two step lengths, three height changes, three shapes, one with a
+torso lean, and the step-down posture that lowers the hip: 108 primitives) and its two optimal gaits take a minute or two, so the module is slow.
 """
 
 import numpy as np
@@ -16,6 +16,7 @@ from gaitcore.planning.library import PrimitiveLibrary
 from gaitcore.planning.search import PLANNERS, Goal, PlanStart, plan
 from gaitcore.planning.walker_library import (
     GaitLibrarySpec,
+    _posture,
     build_walker_library,
     flat_start,
 )
@@ -28,7 +29,8 @@ pytestmark = pytest.mark.slow
 
 WALKER = walker_preset("rabbit")
 SPEC = GaitLibrarySpec(step_lengths=(0.3, 0.35), height_changes=(-0.025, 0.0, 0.025),
-                       shapes=(1.0, 1.5), grid=301, torque_limit=150.0,
+                       shapes=(1.0, 1.5, (1.0, 0.15)), hip_drop=1.0, grid=301,
+                       torque_limit=150.0,
                        limits=GaitLimits(mu=0.6, min_clearance=0.1, torque_limits=150.0))
 BUDGET = dict(max_nodes=50_000, time_limit=None)
 
@@ -83,6 +85,52 @@ def test_stored_closed_forms_equal_a_direct_analysis(library):
         z0 = 0.5 * (iv.z_lo + iv.z_hi)
         assert library.step_time(int(k), z0) == pytest.approx(float(zd.step_time(z0)),
                                                               rel=1e-3)
+
+
+def test_a_lean_moves_only_the_hips_inner_columns_by_the_lean(library):
+    """Shape (1.0, 0.15) is shape 1.0 with the stance hip's inner columns moved by +0.15
+    rad and the swing hip's by −0.15: the same start, end and end slopes (so the same
+    impact invariance), the torso leaned forward in between."""
+    plain, leaned = SPEC.shapes.index(1.0), SPEC.shapes.index((1.0, 0.15))
+    m = SPEC.degree
+    pairs = 0
+    for k in np.flatnonzero(library.shape == leaned):
+        j = np.flatnonzero((library.start == library.start[k]) & (library.end == library.end[k])
+                           & (library.shape == plain))[0]
+        a, b = library.coefficients[k], library.coefficients[j]
+        if not (np.isfinite(a).all() and np.isfinite(b).all()):
+            continue
+        want = np.zeros_like(a)
+        want[1, 2:m - 1], want[2, 2:m - 1] = 0.15, -0.15
+        np.testing.assert_allclose(a - b, want, atol=1e-12)
+        pairs += 1
+    assert pairs >= 0.8 * len(SPEC.configurations) ** 2
+
+
+def test_every_feasible_primitive_turns_the_stance_link_forward(library):
+    """On a grid five times finer than the library's: ``dq₁/dθ > 0`` all along every
+    feasible primitive, so a walker that keeps its phase advancing never rotates its
+    stance leg backwards (the simulator's walked-backwards event)."""
+    for k in np.flatnonzero(library.feasible):
+        c = library.constraint(int(k))
+        rate = c.tangent(np.linspace(c.theta_plus, c.theta_minus, 1501))[:, 0]
+        assert rate.min() > 0.0, f"primitive {k}: the stance link turns back"
+
+
+def test_the_step_down_posture_lowers_the_hip_with_the_foothold(library):
+    """With ``hip_drop = 1`` the pre-impact hip of a step 2.5 cm down sits lower than
+    without (least change of every joint) by at least a fifth of the drop — the fit also
+    keeps the landing leg's length and the joints near the optimum, so it is not the whole
+    drop — and the swing foot is on the foothold exactly in both."""
+    flat = library.configuration_of(0.3, 0.0)
+    k = int(np.flatnonzero((library.start == flat) & (library.end == flat)
+                           & library.feasible)[0])
+    vc = library.constraint(k)
+    low = {d: _posture(WALKER, vc, 0.3, -0.025, hip_drop=d) for d in (0.0, 1.0)}
+    hips = {d: WALKER.points_world(p.q, ("hip", "swing_foot")) for d, p in low.items()}
+    assert hips[1.0][0, 1] < hips[0.0][0, 1] - 0.2 * 0.025
+    for d in low:
+        np.testing.assert_allclose(hips[d][1], [0.3, -0.025], atol=1e-9)
 
 
 def verify(library, terrain, start, p):
