@@ -74,10 +74,10 @@ class GaitLibrarySpec:
             far ahead of the stance foot [m].
         degree: Bézier degree of every output.
         pairs: explicit configurations instead of the grid (not supported: None).
-        hip_drop: the share of a step down's height change by which the pre-impact hip
-            comes down with the lower foothold, in [0, 1] (the stance knee bends). 0 moves
-            every joint least, as before; a step up always raises the hip with the
-            foothold.
+        hip_drop: for a step down, the pre-impact hip is drawn to the flat posture's
+            hip lowered by this share of the drop, in [0, 1] (the stance knee bends
+            instead of the walker pitching forward to reach down). 0 moves every joint
+            least, as before; a step up always draws the hip up with the foothold.
     """
 
     step_lengths: tuple[float, ...] = (0.3, 0.35, 0.4)
@@ -226,7 +226,8 @@ def _posture(walker: Walker, vc: VirtualConstraint, length: float, height: float
         # foothold: after the impact the new stance leg is as extended as on flat ground
         # and the hip as far behind it (else a step up starts crouched, with the hip far
         # back, and needs much more speed to get over). Down, the joints change least,
-        # or the hip comes down by hip_drop of the drop (less height to fall through).
+        # or the hip is held back and lowered by hip_drop of the drop (else the walker
+        # pitches forward to reach down and arrives too fast).
         return np.concatenate([100.0 * (foot - [length, height]),
                                [10.0 * (np.hypot(*(foot - hip)) - reach)],
                                rise * (hip - hip0 - [0.0, follow * height]), q - q0])

@@ -117,20 +117,22 @@ def test_every_feasible_primitive_turns_the_stance_link_forward(library):
         assert rate.min() > 0.0, f"primitive {k}: the stance link turns back"
 
 
-def test_the_step_down_posture_lowers_the_hip_with_the_foothold(library):
-    """With ``hip_drop = 1`` the pre-impact hip of a step 2.5 cm down sits lower than
-    without (least change of every joint) by at least a fifth of the drop — the fit also
-    keeps the landing leg's length and the joints near the optimum, so it is not the whole
-    drop — and the swing foot is on the foothold exactly in both."""
+def test_the_step_down_posture_keeps_the_hip_back(library):
+    """With ``hip_drop = 1`` the pre-impact hip of a step 2.5 cm down is drawn to the flat
+    posture's hip lowered by the drop: it moves forward less than half as far as with the
+    least change of every joint (which pitches the walker forward to reach down), and the
+    swing foot is on the foothold exactly in both."""
     flat = library.configuration_of(0.3, 0.0)
     k = int(np.flatnonzero((library.start == flat) & (library.end == flat)
                            & library.feasible)[0])
     vc = library.constraint(k)
+    hip0 = WALKER.points_world(np.asarray(vc.end), ("hip",))[0]
     low = {d: _posture(WALKER, vc, 0.3, -0.025, hip_drop=d) for d in (0.0, 1.0)}
-    hips = {d: WALKER.points_world(p.q, ("hip", "swing_foot")) for d, p in low.items()}
-    assert hips[1.0][0, 1] < hips[0.0][0, 1] - 0.2 * 0.025
+    pts = {d: WALKER.points_world(p.q, ("hip", "swing_foot")) for d, p in low.items()}
+    assert abs(pts[1.0][0, 0] - hip0[0]) < 0.5 * abs(pts[0.0][0, 0] - hip0[0])
+    assert pts[1.0][0, 1] < hip0[1]
     for d in low:
-        np.testing.assert_allclose(hips[d][1], [0.3, -0.025], atol=1e-9)
+        np.testing.assert_allclose(pts[d][1], [0.3, -0.025], atol=1e-9)
 
 
 def verify(library, terrain, start, p):
