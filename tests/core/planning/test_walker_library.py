@@ -3,7 +3,8 @@ closed forms against a direct analysis, persistence with the walker, and plans v
 by re-evaluating the closed form from scratch.
 
 The library is small (two step lengths, three height changes, three shapes, one with a
-torso lean, and the step-down posture that lowers the hip: 108 primitives) and its two optimal gaits take a minute or two, so the module is slow.
+torso lean, and the step-down posture that holds the hip back: 108 primitives) and its
+two optimal gaits take a minute or two, so the module is slow.
 """
 
 import numpy as np
