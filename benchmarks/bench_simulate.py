@@ -4,11 +4,17 @@
    compiled engine, with the scipy engine (``solve_ivp`` DOP853 + Python right-hand side,
    the baseline) and, when a Python with ``pydrake`` is given (``--drake-python``, or
    pydrake importable here), Drake's C++ ``CompassGait`` under its RK5 integrator at
-   accuracy 1e-10 for the same 100 periods. Target: ≥ 50× both.
+   accuracy 1e-10 for the same 100 periods. Target: ≥ 50× both. Then what the method
+   itself costs: DOP853's steps and right-hand-side evaluations per walking step at
+   rtol 1e-10 (scipy's count on one period) and the compiled right-hand side's time per
+   evaluation, i.e. the integration's share of a walking step.
 2. The VHC-controlled HZD gait ("flat"), 100 steps: compiled vs scipy.
    With ``--against REV`` rows 1 and 2 (compiled engine) are also timed on the sources of
-   git revision ``REV`` (exported to a temporary folder, its own numba cache, compiled
-   before timing) in the same run: the compass gait's speed before and after a change.
+   git revision ``REV`` in the same run: ``git archive REV`` is unpacked once into the
+   temporary folder (``gaitcore-<sha>``) with its own ``NUMBA_CACHE_DIR``, and a
+   subprocess importing those sources times them, after this tree's rows (compiled
+   before timing; the first run compiles them): the compass gait's speed before and after
+   a change, e.g. ``--against 6be4632``.
 2b. The five-link RABBIT: a joint PD law (6 steps, flat) and its optimised 0.75 m/s HZD
    gait (``optimize_gait``, 50 steps from the fixed point): compiled vs scipy.
 3. A basin of 10 000 initial conditions (100 × 100 grid of post-impact rates around the
@@ -18,7 +24,9 @@
 4. Compilation: ``warm_up()`` in a fresh process with an empty ``NUMBA_CACHE_DIR``
    (compiles every kernel) and again in a second process (loads them from the cache).
 
-``--quick`` shrinks the basin to 30 × 30 and the repeats to 3.
+``--quick`` shrinks the basin to 30 × 30 and the repeats to 3. The machine's load
+average is printed at the start and the end: the medians are only as good as the
+machine was quiet.
 """
 
 from __future__ import annotations
@@ -78,14 +86,76 @@ _DRAKE = textwrap.dedent(f"""
         return ctx
 
     run()
-    times = []
+    times, cpu = [], []
     for _ in range(int(sys.argv[1])):
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.process_time()
         ctx = run()
         times.append(time.perf_counter() - t0)
+        cpu.append(time.process_time() - c0)
     x = ctx.get_continuous_state_vector().CopyToVector()
-    print(statistics.median(times), *x)
+    print(statistics.median(times), statistics.median(cpu), *x)
 """)
+
+
+def best_and_median(fn, repeats: int, clock=time.perf_counter) -> tuple[float, float]:
+    """Best and median time of ``fn()`` over ``repeats`` runs (after one warm-up), by
+    ``clock``: wall time, or ``time.process_time`` (this process's CPU seconds: on a
+    machine shared with other work, what the code costs rather than the share of the
+    cores it got)."""
+    fn()
+    times = []
+    for _ in range(repeats):
+        t0 = clock()
+        fn()
+        times.append(clock() - t0)
+    return min(times), float(np.median(times))
+
+
+def cpu_median(fn, repeats: int) -> float:
+    """Median CPU seconds of ``fn()`` in this process (see :func:`best_and_median`)."""
+    return best_and_median(fn, repeats, time.process_time)[1]
+
+
+def method_budget() -> tuple[int, int, float]:
+    """DOP853's accepted steps and right-hand-side evaluations over one passive period at
+    rtol 1e-10 (scipy's solve_ivp, from the fixed point), and the compiled compass
+    field's CPU seconds per evaluation (best of 7 loops of 100 000 calls)."""
+    from numba import njit
+    from scipy.integrate import solve_ivp
+
+    from gaitcore.hybrid.compiled import problem
+    from gaitcore.hybrid.integrator import field
+    from gaitcore.hybrid.swing import GuardRule
+
+    f = MODEL.vector_field()
+
+    def rhs(t, x):
+        a1, a2 = f(x[0], x[1], x[2], x[3], 0.0)
+        return [x[2], x[3], a1, a2]
+
+    sol = solve_ivp(rhs, (0.0, PERIOD), np.r_[START[0], START[1]], method="DOP853",
+                    rtol=1e-10, atol=1e-12)
+
+    @njit
+    def loop(P, x, k):
+        mp, cf = P[0], P[1]
+        out, y, acc = np.empty(4), x.copy(), 0.0
+        for i in range(k):
+            y[0] = x[0] + 1e-9 * (i & 1023)
+            field(mp, cf, 0, 0.0, y, out)
+            acc += out[2]
+        return acc
+
+    P = problem(MODEL, SLOPE, None, GuardRule())
+    x = np.r_[START[0], START[1]]
+    loop(P, x, 10)
+    best = best_and_median(lambda: loop(P, x, 100_000), 7, time.process_time)[0]
+    return sol.t.size - 1, int(sol.nfev), best / 100_000
+
+
+def load() -> str:
+    one, five, fifteen = os.getloadavg()
+    return f"load average {one:.2f} {five:.2f} {fifteen:.2f} on {os.cpu_count()} cores"
 
 
 def passive(engine: str) -> None:
@@ -94,18 +164,20 @@ def passive(engine: str) -> None:
     assert sim.ok and len(sim.steps) == STEPS
 
 
-def drake_seconds(python: str | None, repeats: int) -> tuple[float | None, str]:
+def drake_seconds(python: str | None, repeats: int
+                  ) -> tuple[float | None, float | None, str]:
+    """Drake's median wall and CPU seconds for the 100 periods, and a note."""
     if python is None:
         if importlib.util.find_spec("pydrake") is None:
-            return None, "pydrake not importable and no --drake-python given"
+            return None, None, "pydrake not importable and no --drake-python given"
         python = sys.executable
     out = subprocess.run([python, "-c", _DRAKE, str(repeats)], capture_output=True,
                          text=True, timeout=1800)
     if out.returncode != 0:
-        return None, f"the Drake run failed: {out.stderr.strip().splitlines()[-1:]}"
-    sec, *state = map(float, out.stdout.split())
+        return None, None, f"the Drake run failed: {out.stderr.strip().splitlines()[-1:]}"
+    sec, cpu, *state = map(float, out.stdout.split())
     gap = np.max(np.abs(np.array(state) - DRAKE_FIXED))
-    return sec, f"Drake's state after {STEPS} periods is {gap:.1e} from the fixed point"
+    return sec, cpu, f"Drake's state after {STEPS} periods is {gap:.1e} from the fixed point"
 
 
 def vhc(engine: str, gait, q0, dq0) -> None:
@@ -156,9 +228,8 @@ def rabbit_rows(reps: int) -> None:
 
 
 _AGAINST = textwrap.dedent("""
-    import sys, numpy as np
-    sys.path.insert(0, sys.argv[1])
-    from _timing import median_seconds
+    import sys, time
+    import numpy as np
     from gaitcore import CompassGait, Slope, from_drake, hzd_gait, simulate
     model, slope = CompassGait.goswami(), Slope(0.0525)
     start = from_drake([-0.21877462, 0.32377462, 1.09286681, 0.37613459])
@@ -170,24 +241,45 @@ _AGAINST = textwrap.dedent("""
     def vhc():
         simulate(gait.model, q0, dq0, terrain=gait.terrain, controller=gait.controller(),
                  steps=100, sample_dt=None, engine="compiled")
+    def cpu_median(fn, reps):
+        fn()
+        times = []
+        for _ in range(reps):
+            t0 = time.process_time()
+            fn()
+            times.append(time.process_time() - t0)
+        return float(np.median(times))
     reps = int(sys.argv[2])
-    print(median_seconds(passive, repeats=reps), median_seconds(vhc, repeats=reps))
+    print(cpu_median(passive, reps), cpu_median(vhc, reps))
 """)
 
 
-def against(rev: str, reps: int) -> tuple[float, float]:
-    """Rows 1 and 2 (compiled) timed on revision ``rev``'s sources, in a subprocess."""
-    with tempfile.TemporaryDirectory() as tmp:
-        archive = subprocess.run(["git", "-C", str(ROOT), "archive", rev], check=True,
+def against_tree(rev: str) -> Path:
+    """Revision ``rev``'s sources, exported once into the temporary folder and kept with
+    their numba cache (its kernels compile on the first run only)."""
+    sha = subprocess.run(["git", "-C", str(ROOT), "rev-parse", rev], check=True,
+                         capture_output=True, text=True).stdout.strip()
+    tree = Path(tempfile.gettempdir()) / f"gaitcore-{sha[:12]}"
+    if not (tree / "gaitcore").is_dir():
+        tree.mkdir(exist_ok=True)
+        archive = subprocess.run(["git", "-C", str(ROOT), "archive", sha], check=True,
                                  capture_output=True).stdout
-        subprocess.run(["tar", "-x", "-C", tmp], input=archive, check=True)
-        env = dict(os.environ, NUMBA_CACHE_DIR=str(Path(tmp) / "cache"), PYTHONPATH=tmp)
-        out = subprocess.run([sys.executable, "-P", "-c", _AGAINST,
-                              str(Path(__file__).resolve().parent), str(reps)],
-                             capture_output=True, text=True, env=env, cwd=tmp, timeout=3600)
-        if out.returncode != 0:
-            raise RuntimeError(out.stderr.strip().splitlines()[-1])
-        passive_s, vhc_s = map(float, out.stdout.split())
+        subprocess.run(["tar", "-x", "-C", str(tree)], input=archive, check=True)
+    return tree
+
+
+def against(rev: str, reps: int) -> tuple[float, float]:
+    """Rows 1 and 2 (compiled) timed on revision ``rev``'s sources, in a subprocess that
+    imports them (``git archive`` of ``rev``, its own ``NUMBA_CACHE_DIR``), interleaved
+    with this tree's runs by the caller."""
+    tree = against_tree(rev)
+    env = dict(os.environ, NUMBA_CACHE_DIR=str(tree / "cache"), PYTHONPATH=str(tree))
+    out = subprocess.run([sys.executable, "-P", "-c", _AGAINST,
+                          str(Path(__file__).resolve().parent), str(reps)],
+                         capture_output=True, text=True, env=env, cwd=tree, timeout=3600)
+    if out.returncode != 0:
+        raise RuntimeError(out.stderr.strip().splitlines()[-1])
+    passive_s, vhc_s = map(float, out.stdout.split())
     return passive_s, vhc_s
 
 
@@ -239,50 +331,9 @@ def table(title: str, rows: list[tuple[str, float | None, float]], base: float) 
         print(f"{name:52s} {sec:11.4f} {steps / sec:10.0f} {base / sec:11.1f}x")
 
 
-def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__)
-    parser.add_argument("--quick", action="store_true")
-    parser.add_argument("--drake-python", default=None,
-                        help="a Python interpreter with pydrake (a separate environment)")
-    parser.add_argument("--against", default=None, metavar="REV",
-                        help="also time rows 1 and 2 on this git revision's sources")
-    parser.add_argument("--only", default=None, choices=("compass", "rabbit"),
-                        help="run only rows 1–2 (with --against) or only row 2b")
-    args = parser.parse_args()
-    reps = 3 if args.quick else 7
-    if args.only == "rabbit":
-        rabbit_rows(reps)
-        return
-    passive("compiled")  # load the kernels before timing
-    compiled = median_seconds(lambda: passive("compiled"), repeats=reps)
-    scipy_s = median_seconds(lambda: passive("scipy"), repeats=3)
-    drake, note = drake_seconds(args.drake_python, 3)
-    table(f"1. Passive Goswami walk, {STEPS} steps, rtol 1e-10, impacts only "
-          "(baseline: scipy engine)",
-          [("simulate, compiled engine", compiled, STEPS),
-           ("simulate, scipy engine (solve_ivp DOP853)", scipy_s, STEPS),
-           ("Drake CompassGait (C++, RK5, accuracy 1e-10)", drake, STEPS)], scipy_s)
-    print(f"   compiled vs scipy: {scipy_s / compiled:.0f}x"
-          + ("" if drake is None else f"; compiled vs Drake: {drake / compiled:.0f}x")
-          + f" — {note}")
-
-    gait = hzd_gait("flat")
-    q0, dq0 = gait.initial_state()
-    vc = median_seconds(lambda: vhc("compiled", gait, q0, dq0), repeats=reps)
-    vs = median_seconds(lambda: vhc("scipy", gait, q0, dq0), repeats=3)
-    table(f"2. VHC-controlled HZD gait 'flat', {STEPS} steps (baseline: scipy engine)",
-          [("simulate, compiled engine", vc, STEPS), ("simulate, scipy engine", vs, STEPS)], vs)
-    print(f"   compiled vs scipy: {vs / vc:.0f}x")
-    if args.against:
-        old_p, old_v = against(args.against, reps)
-        print(f"\n   compass gait, compiled engine, this tree vs {args.against}: passive "
-              f"{compiled:.4f} s vs {old_p:.4f} s ({old_p / compiled:.2f}x), VHC {vc:.4f} s "
-              f"vs {old_v:.4f} s ({old_v / vc:.2f}x)")
-    if args.only == "compass":
-        return
-    rabbit_rows(reps)
-
-    side = 30 if args.quick else 100
+def basin_rows(side: int) -> None:
+    """Row 3: the basin grid by simulate_batch on one core and on all, and by the old
+    RK4 batch."""
     q, dq = basin_states(side)
     cores = numba.config.NUMBA_NUM_THREADS
     one = simulate_batch(MODEL, q, dq, terrain=SLOPE, steps=20, threads=1)
@@ -303,6 +354,77 @@ def main() -> None:
            ("old RK4 batch (numpy, vectorised)", t_old, int(rk4.steps_taken.sum()))], t_old)
     print(f"   statuses equal to the old batch's on {same:.2%} of the grid")
 
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__)
+    parser.add_argument("--quick", action="store_true")
+    parser.add_argument("--drake-python", default=None,
+                        help="a Python interpreter with pydrake (a separate environment)")
+    parser.add_argument("--against", default=None, metavar="REV",
+                        help="also time rows 1 and 2 on this git revision's sources")
+    parser.add_argument("--only", default=None, choices=("compass", "rabbit", "basin"),
+                        help="run only rows 1–2 (with --against), only row 2b or only row 3")
+    args = parser.parse_args()
+    reps = 3 if args.quick else 7
+    if args.only == "rabbit":
+        rabbit_rows(reps)
+        return
+    if args.only == "basin":
+        print(f"start: {load()}")
+        basin_rows(30 if args.quick else 100)
+        print(f"\nend: {load()}")
+        return
+    print(f"start: {load()}")
+    passive("compiled")  # load the kernels before timing
+    best, compiled = best_and_median(lambda: passive("compiled"), 3 * reps)
+    compiled_cpu = cpu_median(lambda: passive("compiled"), 3 * reps)
+    scipy_s = median_seconds(lambda: passive("scipy"), repeats=3)
+    drake, drake_cpu, note = drake_seconds(args.drake_python, reps)
+    table(f"1. Passive Goswami walk, {STEPS} steps, rtol 1e-10, impacts only "
+          "(baseline: scipy engine)",
+          [("simulate, compiled engine", compiled, STEPS),
+           ("simulate, scipy engine (solve_ivp DOP853)", scipy_s, STEPS),
+           ("Drake CompassGait (C++, RK5, accuracy 1e-10)", drake, STEPS)], scipy_s)
+    print(f"   compiled vs scipy: {scipy_s / compiled:.0f}x"
+          + ("" if drake is None else f"; compiled vs Drake: {drake / compiled:.0f}x "
+             f"(best compiled run {best:.4f} s: {drake / best:.0f}x; median CPU seconds "
+             f"{compiled_cpu:.4f} vs {drake_cpu:.4f}: {drake_cpu / compiled_cpu:.0f}x)")
+          + f" — {note}")
+    n_rk, n_f, per_f = method_budget()
+    print(f"   the method: {n_rk} DOP853 steps and {n_f} right-hand sides per walking step "
+          f"(rtol 1e-10); the compiled field takes {per_f * 1e9:.0f} ns, so integration "
+          f"alone is {STEPS * n_f * per_f * 1e3:.2f} ms of the {STEPS} steps "
+          f"({compiled * 1e6 / STEPS:.0f} µs a walking step all told)")
+
+    gait = hzd_gait("flat")
+    q0, dq0 = gait.initial_state()
+    vc = median_seconds(lambda: vhc("compiled", gait, q0, dq0), repeats=reps)
+    vs = median_seconds(lambda: vhc("scipy", gait, q0, dq0), repeats=3)
+    table(f"2. VHC-controlled HZD gait 'flat', {STEPS} steps (baseline: scipy engine)",
+          [("simulate, compiled engine", vc, STEPS), ("simulate, scipy engine", vs, STEPS)], vs)
+    print(f"   compiled vs scipy: {vs / vc:.0f}x")
+    if args.against:
+        # Three rounds, this tree then the other, so that both see the same load.
+        print(f"\n   compass gait, compiled engine, this tree vs {args.against} "
+              "(median CPU seconds of each round, both in processes of their own kind; "
+              "ratio > 1: this tree is faster)")
+        ratios = []
+        for r in range(3):
+            new_p = cpu_median(lambda: passive("compiled"), reps)
+            new_v = cpu_median(lambda: vhc("compiled", gait, q0, dq0), reps)
+            old_p, old_v = against(args.against, reps)
+            ratios.append((old_p / new_p, old_v / new_v))
+            print(f"   round {r + 1}: passive {new_p:.4f} s vs {old_p:.4f} s "
+                  f"({old_p / new_p:.2f}x), VHC {new_v:.4f} s vs {old_v:.4f} s "
+                  f"({old_v / new_v:.2f}x)")
+        med = np.median(np.array(ratios), axis=0)
+        print(f"   median ratio: passive {med[0]:.2f}x, VHC {med[1]:.2f}x")
+    if args.only == "compass":
+        return
+    rabbit_rows(reps)
+
+    basin_rows(30 if args.quick else 100)
+    print(f"\nend of the timed rows: {load()}")
     first, cached = compile_times()
     print(f"\n4. warm_up(): {first:.1f} s in a fresh cache (compiles every kernel), "
           f"{cached:.2f} s from the on-disk cache")

@@ -143,14 +143,16 @@ def simulate_compiled(model: CompassGait | Walker, q0: np.ndarray, dq0: np.ndarr
     if done.size:
         lost = (model.kinetic_energy(pre[:, :n], pre[:, n:])
                 - model.kinetic_energy(post[:, :n], post[:, n:]))
+    # ``done`` is this call's own array (a boolean index copies), so the records hold
+    # views of its disjoint slices, as good as copies and 700 fewer of them in 100 steps.
     for k, r in enumerate(done):
         records.append(StepRecord(
             index=k, t_start=records[-1].t_impact if records else 0.0, t_impact=float(r[0]),
-            stance_foot=r[1:3].copy(), foothold=r[3:5].copy(),
+            stance_foot=r[1:3], foothold=r[3:5],
             q_start=records[-1].q_post if records else q0,
             dq_start=records[-1].dq_post if records else dq0,
-            q_pre=pre[k, :n].copy(), dq_pre=pre[k, n:].copy(), q_post=post[k, :n].copy(),
-            dq_post=post[k, n:].copy(), impulse=r[5 + 4 * n:7 + 4 * n].copy(),
+            q_pre=pre[k, :n], dq_pre=pre[k, n:], q_post=post[k, :n],
+            dq_post=post[k, n:], impulse=r[5 + 4 * n:7 + 4 * n],
             energy_lost=float(lost[k])))
     k_last = len(records) if status is not WalkStatus.INVALID_IMPACT else len(records) - 1
     if code == kernel.LIFTED_OFF:
@@ -176,7 +178,6 @@ def simulate_compiled(model: CompassGait | Walker, q0: np.ndarray, dq0: np.ndarr
 def _message(model, terrain, rule, status, inside, k, t, x, foot, t_max, steps, records) -> str:
     from gaitcore.hybrid import simulate as sim
 
-    ends = SwingEvents(model, terrain, foot, rule)
     if status is sim.WalkStatus.STEPS_DONE:
         return f"completed {steps} steps"
     if status is sim.WalkStatus.STOPPED:
@@ -185,6 +186,7 @@ def _message(model, terrain, rule, status, inside, k, t, x, foot, t_max, steps, 
         return f"step {k}: Required step size is less than spacing between numbers."
     if status is sim.WalkStatus.TIME_LIMIT:
         return f"reached t_max = {t_max} s during step {k}"
+    ends = SwingEvents(model, terrain, foot, rule)  # built only for the messages that read it
     if status is sim.WalkStatus.FELL:
         return sim._fall_message(model, ends, x, k, rule)  # the hip (lift-off: above)
     if status is sim.WalkStatus.WALKED_BACKWARDS:

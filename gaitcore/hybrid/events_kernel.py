@@ -30,6 +30,8 @@ N_EVENTS = 5
 #: Event slot of the guard's rate (its rising zeros); and two parts of the guard, its
 #: distance behind the guard line and the clearance's rate (codes for :func:`event`).
 RATE, BEHIND, CLEARANCE_RATE, CLEARANCE = 5, 6, 7, 8
+#: Slots :func:`all_events` fills: the events, the guard's rate and the distance behind.
+N_SLOTS = 7
 #: Scuff tolerance as a fraction of the leg: the landing check's (``tripped`` beyond it).
 SCUFF_TOL = 1e-7
 
@@ -180,13 +182,34 @@ def brent(mp, cf, row: int, tr, rule, which: int, fx0: float, fy0: float, F, y_o
     return xcur
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, inline="always", error_model="numpy")
 def all_events(mp, cf, row: int, tr, rule, fx0: float, fy0: float, x, out) -> None:
-    """Every event, and the guard's rate in slot RATE, at state ``x``."""
-    g, r = guard_and_rate(mp, tr, rule, fx0, fy0, x)
-    out[GUARD], out[RATE] = g, r
-    for which in (FALL, BACKWARDS, SCUFF, LIFT):
-        out[which] = event(mp, cf, row, tr, rule, which, fx0, fy0, x)
+    """Every event, the guard's rate in slot RATE and the distance behind the guard line
+    in slot BEHIND, at state ``x`` (:data:`N_SLOTS` numbers, each as :func:`event`
+    computes it). Inlined into the integration loop, with the swing foot's position and
+    velocity computed once for the four that read them: it runs after every step."""
+    fx, fy, vx, vy = swing_foot(mp, fx0, fy0, x)
+    clearance = fy - contact_height(tr, fx)
+    behind = fx0 + rule[0] - fx
+    if clearance >= behind:
+        out[GUARD], out[RATE] = clearance, vy - slope(tr, fx) * vx
+    else:
+        out[GUARD], out[RATE] = behind, -vx
+    out[BEHIND] = behind
+    hx, hy = hip(mp, fx0, fy0, x)
+    out[FALL] = min(hy - height(tr, hx), hy - fy0) - rule[1]
+    out[BACKWARDS] = x[x.size // 2]
+    out[SCUFF] = scuff(mp, tr, rule, fx0, fy0, x)
+    out[LIFT] = lift(mp, cf, row, tr, rule, fx0, x)
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def guard_and_clearance_rate(mp, tr, rule, fx0: float, fy0: float, x) -> tuple[float, float]:
+    """``(event GUARD, event CLEARANCE_RATE)`` at ``x``, the swing foot computed once."""
+    fx, fy, vx, vy = swing_foot(mp, fx0, fy0, x)
+    clearance = fy - contact_height(tr, fx)
+    behind = fx0 + rule[0] - fx
+    return clearance if clearance >= behind else behind, vy - slope(tr, fx) * vx
 
 
 @njit(cache=True, error_model="numpy")

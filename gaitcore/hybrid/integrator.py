@@ -132,10 +132,9 @@ def initial_step(mp, cf, row: int, t0: float, y0, f0, t_bound: float, rtol: floa
 
 
 @njit(cache=True, error_model="numpy")
-def _stages(mp, cf, row: int, t: float, y, h: float, K, first: int, last: int) -> None:
-    """Stages ``first … last−1`` into the rows of ``K``."""
+def _stages(mp, cf, row: int, t: float, y, h: float, K, first: int, last: int, ys) -> None:
+    """Stages ``first … last−1`` into the rows of ``K`` (``ys``: workspace of ``y``'s size)."""
     n = y.size
-    ys = np.empty(n)
     for s in range(first, last):
         for i in range(n):
             acc = 0.0
@@ -164,17 +163,18 @@ def _error_norm(K, h: float, scale) -> float:
 
 @njit(cache=True, error_model="numpy")
 def step(mp, cf, row: int, t: float, y, f, h_abs: float, t_bound: float, rtol: float,
-         atol: float, K, y_new):
+         atol: float, K, y_new, work):
     """One accepted step from ``(t, y)`` with ``f = ẏ``; ``y_new`` and ``K`` are filled
     (``K[N_STAGES]`` is ``ẏ`` at the new point). Returns ``(ok, t_new, h_next)``;
     ``ok`` is False when the step would fall below ten times the spacing of floats at
-    ``t`` (scipy's "required step size is less than spacing between numbers")."""
+    ``t`` (scipy's "required step size is less than spacing between numbers").
+    ``work``: a ``2 × n`` workspace (the step allocates nothing)."""
     n = y.size
     min_step = 10.0 * abs(np.nextafter(t, np.inf) - t)
     if h_abs < min_step:
         h_abs = min_step
     rejected = False
-    scale = np.empty(n)
+    scale, ys = work[0], work[1]
     while True:
         if not h_abs >= min_step:  # also catches NaN
             return False, t, h_abs
@@ -183,7 +183,7 @@ def step(mp, cf, row: int, t: float, y, f, h_abs: float, t_bound: float, rtol: f
         h_abs = abs(h)
         for i in range(n):
             K[0, i] = f[i]
-        _stages(mp, cf, row, t, y, h, K, 1, N_STAGES)
+        _stages(mp, cf, row, t, y, h, K, 1, N_STAGES, ys)
         for i in range(n):
             acc = 0.0
             for j in range(N_STAGES):
@@ -204,9 +204,9 @@ def step(mp, cf, row: int, t: float, y, f, h_abs: float, t_bound: float, rtol: f
 
 
 @njit(cache=True, error_model="numpy")
-def dense(mp, cf, row: int, t_old: float, y_old, y_new, h: float, K, F) -> None:
+def dense(mp, cf, row: int, t_old: float, y_old, y_new, h: float, K, F, work) -> None:
     """The 7th-order interpolant of the last step into ``F`` (``N_POWER × n``)."""
-    _stages(mp, cf, row, t_old, y_old, h, K, N_STAGES + 1, N_EXTENDED)
+    _stages(mp, cf, row, t_old, y_old, h, K, N_STAGES + 1, N_EXTENDED, work[1])
     n = y_old.size
     for i in range(n):
         delta = y_new[i] - y_old[i]

@@ -35,11 +35,13 @@ from gaitcore.hybrid.events_kernel import (
     GUARD,
     LIFT,
     N_EVENTS,
+    N_SLOTS,
     RATE,
     SCUFF,
     all_events,
     brent,
     event,
+    guard_and_clearance_rate,
 )
 from gaitcore.hybrid.integrator import (
     N_EXTENDED,
@@ -145,10 +147,10 @@ def _ahead_minimum(mp, cf, row: int, tr, rule, fx0: float, fy0: float, F, y_old,
     r_a = _event_at(mp, cf, row, tr, rule, CLEARANCE_RATE, fx0, fy0, F, y_old, t_old, h, lo, buf)
     for i in range(1, _PROBES + 1):
         t_b = lo + (hi - lo) * i / _PROBES
-        if _event_at(mp, cf, row, tr, rule, GUARD, fx0, fy0, F, y_old, t_old, h, t_b, buf) < 0.0:
+        evaluate(F, y_old, t_old, h, t_b, buf)
+        g_b, r_b = guard_and_clearance_rate(mp, tr, rule, fx0, fy0, buf)
+        if g_b < 0.0:
             return t_b  # e.g. the foot crossed the guard line below the surface
-        r_b = _event_at(mp, cf, row, tr, rule, CLEARANCE_RATE, fx0, fy0, F, y_old, t_old, h,
-                        t_b, buf)
         if r_a < 0.0 <= r_b:
             t_min = brent(mp, cf, row, tr, rule, CLEARANCE_RATE, fx0, fy0, F, y_old, t_old, h,
                           t_a, t_b)
@@ -172,8 +174,9 @@ def swing(P, row: int, k: int, t: float, x, t_max: float, fx0: float, fy0: float
     n = x.size
     K = np.empty((N_EXTENDED, n))
     F = np.empty((N_POWER, n))
+    work = np.empty((2, n))
     f, y_new = np.empty(n), np.empty(n)
-    g_old, g_new = np.empty(N_EVENTS + 1), np.empty(N_EVENTS + 1)
+    g_old, g_new = np.empty(N_SLOTS), np.empty(N_SLOTS)
     x_ev, xs = np.empty(n), np.empty(n)
     y = x.copy()
     while True:
@@ -184,7 +187,8 @@ def swing(P, row: int, k: int, t: float, x, t_max: float, fx0: float, fy0: float
         h_abs = initial_step(mp, cf, row, t, y, f, t_end, rtol, atol)
         all_events(mp, cf, row, tr, rule, fx0, fy0, y, g_old)
         while True:
-            ok, t_new, h_next = step(mp, cf, row, t, y, f, h_abs, t_end, rtol, atol, K, y_new)
+            ok, t_new, h_next = step(mp, cf, row, t, y, f, h_abs, t_end, rtol, atol, K, y_new,
+                                     work)
             if not ok:
                 return END_FAILED, t, x, buf, ns_chunk
             h = t_new - t
@@ -193,19 +197,18 @@ def swing(P, row: int, k: int, t: float, x, t_max: float, fx0: float, fy0: float
             for e in range(N_EVENTS):
                 if g_old[e] >= 0.0 and g_new[e] <= 0.0:
                     if not have_dense:
-                        dense(mp, cf, row, t, y, y_new, h, K, F)
+                        dense(mp, cf, row, t, y, y_new, h, K, F, work)
                         have_dense = True
                     root = brent(mp, cf, row, tr, rule, e, fx0, fy0, F, y, t, h, t, t_new)
                     if root < t_hit:
                         t_hit, which = root, e
-            b_old = event(mp, cf, row, tr, rule, BEHIND, fx0, fy0, y)
-            b_new = event(mp, cf, row, tr, rule, BEHIND, fx0, fy0, y_new)
+            b_old, b_new = g_old[BEHIND], g_new[BEHIND]
             reach = min(g_old[GUARD], g_new[GUARD]) < 4.0 * h * max(abs(g_old[RATE]),
                                                                      abs(g_new[RATE]))
             turn = g_old[RATE] <= 0.0 <= g_new[RATE]
             if g_old[GUARD] > 0.0 and (b_old <= 0.0 or b_new <= 0.0) and (reach or turn):
                 if not have_dense:
-                    dense(mp, cf, row, t, y, y_new, h, K, F)
+                    dense(mp, cf, row, t, y, y_new, h, K, F, work)
                     have_dense = True
                 t_neg = _ahead_minimum(mp, cf, row, tr, rule, fx0, fy0, F, y, t, h,
                                        min(t_hit, t_new), xs)
@@ -226,7 +229,7 @@ def swing(P, row: int, k: int, t: float, x, t_max: float, fx0: float, fy0: float
                         xs[:] = y_new
                     else:
                         if not have_dense:
-                            dense(mp, cf, row, t, y, y_new, h, K, F)
+                            dense(mp, cf, row, t, y, y_new, h, K, F, work)
                             have_dense = True
                         evaluate(F, y, t, h, t_s, xs)
                     buf, ns = _add_sample(buf, ns, t_s, k, fx0, fy0, P, row, xs)

@@ -27,11 +27,12 @@ def general(model: CompassGait | Walker) -> Walker:
     """The :class:`Walker` of a model (a compass gait's, built once per model)."""
     if isinstance(model, Walker):
         return model
-    if model not in _COMPASS_WALKERS:
+    walker = _COMPASS_WALKERS.get(model)
+    if walker is None:
         if len(_COMPASS_WALKERS) > 64:
             _COMPASS_WALKERS.clear()
-        _COMPASS_WALKERS[model] = as_walker(model)
-    return _COMPASS_WALKERS[model]
+        walker = _COMPASS_WALKERS[model] = as_walker(model)
+    return walker
 
 
 def check_state(model: CompassGait | Walker, q0: np.ndarray, dq0: np.ndarray

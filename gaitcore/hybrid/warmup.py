@@ -42,10 +42,12 @@ def warm_up() -> float:
     rabbit = walker_preset("rabbit")  # a start just after a foot strike, on a 0.75 m/s gait
     q5 = np.array([1.17623637, 0.4398121, -3.08699952, 3.33014533, -0.01716519])
     dq5 = np.array([2.93974809, -3.79116181, 1.10894159, -0.94909095, 2.91325827])
+    pd = JointPD((-0.36, -3.196, 3.096, -0.51), kp=(160.0, 226.0, 274.0, 464.0),
+                 kd=(49.0, 17.6, 13.8, 38.3))
     for sample_dt in (None, 0.05):
         simulate(rabbit, q5, dq5, steps=1, sample_dt=sample_dt, engine="compiled",
-                 controller=JointPD((-0.36, -3.196, 3.096, -0.51),
-                                    kp=(160.0, 226.0, 274.0, 464.0), kd=(49.0, 17.6, 13.8, 38.3)))
+                 controller=pd)
+    simulate_batch(rabbit, q5, dq5, steps=1, controller=pd)
     blocks = Blocks(np.array([-5.0, 0.4, 0.8, 10.0]), np.array([0.0, 0.025, 0.0]))
     stones = SteppingStones(np.array([-5.0, 0.35, 0.7]), np.array([0.3, 0.65, 10.0]),
                             np.zeros(3))

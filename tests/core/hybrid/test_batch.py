@@ -12,12 +12,15 @@ from gaitcore import (
     CompassGait,
     ConstraintController,
     Flat,
+    GuardRule,
     Slope,
     SteppingStones,
+    WalkStatus,
     from_drake,
     hzd_gait,
     simulate,
     step_constraint,
+    walker_preset,
 )
 from gaitcore.hybrid.batch import simulate_batch
 from gaitcore.hybrid.controllers import JointPD
@@ -222,3 +225,81 @@ def test_bad_input_raises_value_error(kwargs, match):
         args["dq0"] = np.zeros_like(args["q0"])
     with pytest.raises(ValueError, match=match):
         simulate_batch(MODEL, args.pop("q0"), args.pop("dq0"), **args)
+
+
+# -- a general walker: RABBIT (five links) under a joint PD law -----------------------------
+RABBIT = walker_preset("rabbit")
+#: A start just after a foot strike on RABBIT's 0.75 m/s gait, and a PD law that walks it.
+RABBIT_START = (np.array([1.17623637, 0.4398121, -3.08699952, 3.33014533, -0.01716519]),
+                np.array([2.93974809, -3.79116181, 1.10894159, -0.94909095, 2.91325827]))
+RABBIT_PD = JointPD((-0.36, -3.196, 3.096, -0.51), kp=(160.0, 226.0, 274.0, 464.0),
+                    kd=(49.0, 17.6, 13.8, 38.3))
+
+
+def _rabbit_starts(rng, n):
+    """Random starts around RABBIT's: angles ± 0.03 rad, rates ± 0.8 rad/s (some fall)."""
+    q = RABBIT_START[0] + rng.uniform(-0.03, 0.03, (n, 5))
+    dq = RABBIT_START[1] + rng.uniform(-0.8, 0.8, (n, 5))
+    return q, dq
+
+
+def test_a_general_walker_walks_as_in_the_single_run_simulator():
+    """RABBIT under a joint PD law from 16 random starts, 4 steps, on one core and on all:
+    statuses and step counts identical to simulate's, every post-impact state and impact
+    time within 1e-8 (the same kernel: they agree to rounding). Before, simulate_batch
+    took the compass gait only."""
+    q, dq = _rabbit_starts(np.random.default_rng(2), 16)
+    sims = [simulate(RABBIT, q[i], dq[i], controller=RABBIT_PD, steps=4, sample_dt=None)
+            for i in range(len(q))]
+    for threads in (1, None):
+        run = simulate_batch(RABBIT, q, dq, controller=RABBIT_PD, steps=4, threads=threads)
+        assert run.q_post.shape == (16, 4, 5)
+        _assert_same_walks(run, sims, atol=1e-8)
+    outcomes = {s.status.value for s in sims}
+    assert "steps_done" in outcomes and len(outcomes) >= 2, outcomes  # both kinds of end
+
+
+def test_a_general_walker_on_blocks_agrees_with_the_scipy_engine():
+    """Four of the starts above on blocks, against the interpreted engine (solve_ivp with
+    the model's Python dynamics, an independent evaluation of the same equations):
+    statuses identical, states within 1e-8."""
+    q, dq = _rabbit_starts(np.random.default_rng(2), 4)
+    blocks = Blocks([-5.0, 0.2, 0.5, 0.9, 10.0], [0.0, -0.01, 0.005, -0.02])
+    run = simulate_batch(RABBIT, q, dq, terrain=blocks, controller=RABBIT_PD, steps=3)
+    sims = [simulate(RABBIT, q[i], dq[i], terrain=blocks, controller=RABBIT_PD, steps=3,
+                     sample_dt=None, engine="scipy") for i in range(len(q))]
+    _assert_same_walks(run, sims, atol=1e-8)
+
+
+def test_a_general_walker_with_absurd_starts_ends_with_statuses():
+    """Finite but absurd rates (1e150 rad/s) and a huge gain end as statuses, no crash."""
+    q = np.repeat(RABBIT_START[0][None], 3, axis=0)
+    dq = np.array([RABBIT_START[1] * 1e150, -RABBIT_START[1] * 3e5, RABBIT_START[1]])
+    for ctl in (RABBIT_PD, JointPD(-0.3, kp=1e300, kd=1e300)):
+        run = simulate_batch(RABBIT, q, dq, controller=ctl, steps=2)
+        assert set(run.status) <= {s.value for s in WalkStatus}
+
+
+@pytest.mark.parametrize("kwargs, match", [
+    ({"q0": np.zeros((2, 2))}, "shape \\(N, 5\\)"),
+    ({"dq0": np.full((1, 5), np.nan)}, "finite"),
+    ({"q0": np.zeros((1, 5))}, "row 0: q0 must put the hip above"),
+    ({"controller": JointPD((1.0, 2.0))}, "2 targets/gains, the walker 4 motors"),
+    ({"controller": ConstraintController(MODEL, _FLAT)}, "HZDController built for that"),
+    ({"controller": lambda t, q, dq: np.zeros(4)}, "HZDController built for that"),
+])
+def test_bad_input_for_a_general_walker_raises_value_error(kwargs, match):
+    args = {"q0": RABBIT_START[0][None], "dq0": RABBIT_START[1][None]} | kwargs
+    if "q0" in kwargs and "dq0" not in kwargs:
+        args["dq0"] = np.zeros_like(args["q0"])
+    with pytest.raises(ValueError, match=match):
+        simulate_batch(RABBIT, args.pop("q0"), args.pop("dq0"), **args)
+
+
+def test_the_lift_off_check_under_a_constraint_controller_is_refused():
+    """The compass's constraint law with the lift-off check runs only on the scipy engine
+    (simulate's choice too): the batch says so instead of walking another law."""
+    with pytest.raises(ValueError, match="walk it with simulate"):
+        simulate_batch(MODEL, *FIXED, terrain=SLOPE, steps=1,
+                       controller=ConstraintController(MODEL, _FLAT),
+                       rule=GuardRule(check_lift_off=True))
