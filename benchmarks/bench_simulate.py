@@ -34,6 +34,7 @@ from __future__ import annotations
 import argparse
 import importlib.util
 import os
+import re
 import subprocess
 import sys
 import tempfile
@@ -294,6 +295,7 @@ def old_batch() -> types.ModuleType:
                               f"{gone}^:gaitcore/hybrid/{name}.py"],
                              capture_output=True, text=True, check=True).stdout
         src = src.replace("gaitcore.hybrid.batch_dynamics", "_old_batch_dynamics")
+        src = re.sub(r"\bStatus\b", "WalkStatus", src)  # the status enum, renamed since
         mod = types.ModuleType(f"_old_{name}")
         sys.modules[mod.__name__] = mod
         exec(compile(src, f"<old {name}.py>", "exec"), mod.__dict__)
