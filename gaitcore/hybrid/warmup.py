@@ -18,13 +18,16 @@ import numpy as np
 
 if TYPE_CHECKING:
     from gaitcore.model.compass import CompassGait
+    from gaitcore.model.walker import Walker
     from gaitcore.terrain.profiles import Terrain
 
 
 def warm_up() -> float:
     """Run a one-step walk through every compiled entry point (the compass gait and a
-    general walker) and a viability map on each kind of piecewise-flat terrain; returns
-    the seconds it took (compilation or cache load included)."""
+    general walker; passive, joint PD and an HZD controller; whole walks and walks stepped
+    through ``on_step``, as a stoppable server task runs them) and a viability map on each
+    kind of piecewise-flat terrain; returns the seconds it took (compilation or cache load
+    included)."""
     from gaitcore.hybrid.batch import simulate_batch
     from gaitcore.hybrid.controllers import JointPD
     from gaitcore.hybrid.simulate import simulate
@@ -38,6 +41,8 @@ def warm_up() -> float:
     for sample_dt in (None, 0.05):
         simulate(model, q, dq, terrain=Slope(0.0525), steps=1, sample_dt=sample_dt,
                  engine="compiled")
+    simulate(model, q, dq, terrain=Slope(0.0525), steps=1, sample_dt=0.05,
+             engine="compiled", on_step=_carry_on)
     simulate_batch(model, q, dq, terrain=Slope(0.0525), steps=1, controller=JointPD(-2.7))
     rabbit = walker_preset("rabbit")  # a start just after a foot strike, on a 0.75 m/s gait
     q5 = np.array([1.17623637, 0.4398121, -3.08699952, 3.33014533, -0.01716519])
@@ -47,12 +52,34 @@ def warm_up() -> float:
     for sample_dt in (None, 0.05):
         simulate(rabbit, q5, dq5, steps=1, sample_dt=sample_dt, engine="compiled",
                  controller=pd)
+    simulate(rabbit, q5, dq5, steps=1, sample_dt=0.05, engine="compiled", controller=pd,
+             on_step=_carry_on)
     simulate_batch(rabbit, q5, dq5, steps=1, controller=pd)
+    _warm_hzd(rabbit)
     blocks = Blocks(np.array([-5.0, 0.4, 0.8, 10.0]), np.array([0.0, 0.025, 0.0]))
     stones = SteppingStones(np.array([-5.0, 0.35, 0.7]), np.array([0.3, 0.65, 10.0]),
                             np.zeros(3))
     _warm_planning(model, (Flat(), blocks, stones))
     return time.perf_counter() - start
+
+
+def _carry_on(k: int, t: float, q: np.ndarray, dq: np.ndarray) -> bool:
+    return True
+
+
+def _warm_hzd(walker: Walker) -> None:
+    """A step of the optimiser's starting design under the HZD controller, started on it
+    (the model kernels its construction and the on-constraint start call)."""
+    from gaitcore.hybrid.simulate import simulate
+    from gaitcore.vhc.gait_design import constraint_from_design, initial_design
+    from gaitcore.vhc.gaits import on_constraint_state
+    from gaitcore.vhc.hzd_controller import HZDController
+
+    x0, c = initial_design(walker, 0.4, 5)
+    outputs = constraint_from_design(walker, x0, c, 5)
+    q, dq = on_constraint_state(walker, outputs, z0=1.0)
+    simulate(walker, q, dq, steps=1, sample_dt=0.05, engine="compiled",
+             controller=HZDController(walker, outputs))
 
 
 def _warm_planning(model: CompassGait, terrains: tuple[Terrain, ...]) -> None:

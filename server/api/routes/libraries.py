@@ -12,13 +12,13 @@ from gaitcore import CompassGait, GaitLibrarySpec, LibrarySpec, Walker
 from server.api.access import current_owner
 from server.api.errors import InputError, core_input, error_responses
 from server.api.routes.jobs import job_time_limit, submit_job
+from server.api.schemas.common import compass_of
 from server.api.schemas.jobs import JobInfo
 from server.api.schemas.library import (
     MAX_DETAIL,
     LibraryDetail,
     LibraryInfo,
     LibraryRequest,
-    compass_of,
 )
 from server.api.schemas.walker import build_walker
 from server.compute.estimates import library_units, require_fits

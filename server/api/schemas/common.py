@@ -97,34 +97,20 @@ PRESETS: dict[str, tuple[str, Callable[[], CompassGait]]] = {
     "heavy_hip": ("Uniform-rod legs under a 40 kg hip: the planning walker (its primitives "
                   "admit wide speed intervals).", CompassGait.heavy_hip),
 }
-PresetName = Literal["seed", "goswami", "heavy_hip"]
-
-
-def _model_tag(value: object) -> str:
-    return "preset" if isinstance(value, str) else "parameters"
-
-
-#: A walker: a preset's name, or explicit parameters.
-ModelSpec = Annotated[
-    Annotated[PresetName, Tag("preset")] | Annotated[ModelParameters, Tag("parameters")],
-    Discriminator(_model_tag),
-    Field(description="a preset name ('seed', 'goswami', 'heavy_hip') or explicit parameters"),
-]
-
-
-def build_model(spec: str | ModelParameters) -> CompassGait:
-    if isinstance(spec, ModelParameters):
-        return spec.build()
-    return PRESETS[spec][1]()
-
-
 #: The walker presets that are the compass gait (their requests keep its closed forms).
 COMPASS_PRESETS = frozenset(PRESETS)
 
 
+def is_compass(spec: object) -> bool:
+    """Whether a ``model`` spec is the compass gait's (a compass preset's name or compass
+    parameters): its requests keep the compass gait's closed forms."""
+    return isinstance(spec, ModelParameters) or (isinstance(spec, str)
+                                                 and spec in COMPASS_PRESETS)
+
+
 def compass_of(spec: object) -> CompassGait | None:
-    """The compass gait of a ``model`` spec that is one (a compass preset's name or compass
-    parameters, of ``ModelSpec`` or ``WalkerSpec``); ``None`` for every other walker."""
+    """The compass gait of a ``model`` spec that is one (:func:`is_compass`); ``None`` for
+    every other walker."""
     if isinstance(spec, ModelParameters):
         return spec.build()
     if isinstance(spec, str) and spec in COMPASS_PRESETS:

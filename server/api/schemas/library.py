@@ -30,8 +30,8 @@ from gaitcore import (
     as_walker,
 )
 from gaitcore.planning.library import describe_walker
-from server.api.schemas.common import PRESETS, ModelParameters, Pair, Request, Two
-from server.api.schemas.walker import CompassWalker, WalkerSpec, walker_form
+from server.api.schemas.common import ModelParameters, Pair, Request, Two, compass_of
+from server.api.schemas.walker import WalkerSpec, walker_form
 
 #: Bounds of a library built on request: its size is configurations² × shapes primitives.
 MAX_CONFIGURATIONS = 64
@@ -174,16 +174,6 @@ class GaitLibrarySpecBody(Request):
         for name in ("step_lengths", "height_changes", "shapes"):
             d[name] = tuple(d[name])
         return GaitLibrarySpec(limits=self.limits.build(), **d)
-
-
-def compass_of(model: object) -> CompassGait | None:
-    """The compass gait of a walker spec that is one (a compass preset's name, or compass
-    parameters), else None: its library is gaitcore.build_library's."""
-    if isinstance(model, str) and model in PRESETS:
-        return PRESETS[model][1]()
-    if isinstance(model, CompassWalker):
-        return model.build()
-    return None
 
 
 class LibraryRequest(Request):

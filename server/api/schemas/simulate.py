@@ -32,12 +32,12 @@ from gaitcore import (
 )
 from gaitcore.hybrid.simulate import MAX_TIME
 from server.api.schemas.common import (
-    PRESETS,
     Coordinate,
     ModelParameters,
     Pair,
     Request,
-    build_model,
+    compass_of,
+    is_compass,
     model_out,
     pair,
     pairs,
@@ -51,7 +51,6 @@ from server.api.schemas.controller import (
 from server.api.schemas.state import WalkerState, check_length
 from server.api.schemas.terrain import FlatTerrain, TerrainSpec
 from server.api.schemas.walker import (
-    CompassWalker,
     WalkerSpec,
     build_walker,
     walker_form,
@@ -94,18 +93,10 @@ class ConstraintStart(Request):
                                          "Z* of the first constraint (then the second)")
 
 
-def is_compass(spec: object) -> bool:
-    """Whether a walker spec is a compass gait's (a compass preset or parameters)."""
-    return isinstance(spec, CompassWalker) or (isinstance(spec, str) and spec in PRESETS)
-
-
 def build_model_of(spec: Any) -> CompassGait | Walker:
     """A compass spec's ``CompassGait`` (its closed forms), any other's ``Walker``."""
-    if isinstance(spec, CompassWalker):
-        return spec.build()
-    if is_compass(spec):
-        return build_model(spec)
-    return build_walker(spec)
+    compass = compass_of(spec)
+    return build_walker(spec) if compass is None else compass
 
 
 class SimulateRequest(Request):
