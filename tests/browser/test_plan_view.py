@@ -96,7 +96,10 @@ def test_every_plan_found_is_drawn_with_the_goal_and_a_legend(browser, server):
 def test_the_library_names_its_walker_and_one_is_built_for_the_chosen_walker(browser, server):
     page, rec = open_page(browser, server)
     try:
-        page.click("#tab-walkers")
+        page.click("#tab-walkers")  # the page opens on the compass gait: pick RABBIT
+        page.wait_for_selector("#walker-pick option[value=rabbit]", state="attached",
+                               timeout=60_000)
+        page.select_option("#walker-pick", "rabbit")
         page.wait_for_selector("#walker-panel[data-walker=rabbit]", timeout=60_000)
         page.click("#tab-plan")
         page.wait_for_selector("#plan-library option", state="attached", timeout=60_000)

@@ -39,7 +39,10 @@ def test_rabbit_builds_plans_over_blocks_and_walks_in_3d(browser, server):
                      exec_planner="best_first_viability", horizon=4, library=None)
     page, rec = open_page(browser, server, url=scenario_url(server, s))
     try:
-        page.click("#tab-walkers")
+        page.click("#tab-walkers")  # the page opens on the compass gait: pick RABBIT
+        page.wait_for_selector("#walker-pick option[value=rabbit]", state="attached",
+                               timeout=60_000)
+        page.select_option("#walker-pick", "rabbit")
         page.wait_for_selector("#walker-panel[data-walker=rabbit]", timeout=60_000)
         page.click("#tab-plan")
         page.wait_for_selector("#plan-library option", state="attached", timeout=60_000)
