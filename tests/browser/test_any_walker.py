@@ -175,7 +175,9 @@ def test_a_bad_start_is_named_beside_its_field_and_a_compass_preset_is_the_compa
         page.click("#tab-walkers")
         page.select_option("#walker-pick", "heavy_hip")
         page.wait_for_selector("#view-simulate[data-walker-kind=compass]", state="attached")
-        assert scenario(page)["walker"] is None
+        # The URL holds the scenario 100 ms after its last change.
+        wait_for(lambda: scenario(page)["walker"] is None, timeout=30,
+                 what="the link naming no walker but the side panel's")
         assert page.input_value("#model-preset") == "heavy_hip"
         page.click("#tab-simulate")
         assert page.is_visible("#sim-controller") and not page.is_visible("#sim-general")
