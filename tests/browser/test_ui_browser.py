@@ -248,6 +248,11 @@ def test_plan_and_execute(browser, server):
         page.click("#tab-plan")
         page.wait_for_selector("#plan-library option", state="attached", timeout=60_000)
         assert page.input_value("#plan-library") == "default"
+        # The page's walker is goswami, the default library heavy_hip's: the tab says so
+        # and picks the library's walker in one click (never plans for another silently).
+        page.wait_for_selector("#plan-library-walker[data-match=false]", timeout=60_000)
+        page.click("#plan-pick-walker")
+        page.wait_for_selector("#plan-library-walker[data-match=true]", timeout=60_000)
         page.click("#plan-run")
         page.wait_for_selector("#view-plan[data-state]", timeout=60_000)
         assert page.get_attribute("#view-plan", "data-state") == "planned"
