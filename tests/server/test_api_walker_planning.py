@@ -34,6 +34,7 @@ from gaitcore.model.presets import walker_preset
 from gaitcore.planning.library import describe_walker
 from gaitcore.planning.walker_library import GaitLibrarySpec
 from gaitcore.vhc.optimize import GaitLimits
+from server.api.convert import csv_header, walker_columns
 from server.settings import Settings
 from server.viz.viewer import stored_walk
 from tests.job_events import events
@@ -240,10 +241,13 @@ def test_a_rabbit_execution_walks_like_gaitcore_and_is_a_walk_of_five_links(clie
     assert describe_walker(again.model) == describe_walker(walk.model)
     assert np.array_equal(again.simulation.q, run.simulation.q)
     header = client.get(f"/api/results/{job['result_id']}.csv").text.split("\n", 1)[0]
-    assert header.startswith("t,step,q1,q2,q3,q4,q5,dq1,dq2,dq3,dq4,dq5,")
-    assert header.endswith(",energy,stance_foot_x,stance_foot_y,hip_x,hip_y,swing_foot_x,"
-                           "swing_foot_y")
-    assert ("u1" in header) == ("u4" in header)  # every motor's torque, or none
+    # A walk's table, as a simulation's: joints by name, then every motor's torque.
+    assert header == ",".join(csv_header(walker_columns(walk.model)))
+    names = header.split(",")
+    assert sum(c.startswith("q_") for c in names) == 5
+    assert sum(c.startswith("u_") for c in names) == len(walk.model.actuated) == 4
+    torques = np.asarray(run.simulation.torques)
+    assert torques.shape == (run.simulation.t.size, 4)  # the joined walk keeps them all
 
 
 @pytest.mark.parametrize("endpoint", ["/api/plan", "/api/plan/execute"])
