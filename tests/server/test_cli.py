@@ -208,7 +208,7 @@ BAD_SCENARIOS = [
                          "'three_link' or 'rabbit'"),
     ({"model": {"leg_mass": 5, "leg_length": 1, "leg_com_from_foot": 1.5, "leg_inertia": 0,
                 "hip_mass": 10, "gravity": 9.81}, **STATE},
-     "model.parameters: leg_com_from_foot must lie in (0, leg_length)"),
+     "model.compass: leg_com_from_foot must lie in (0, leg_length)"),
     ({"state": {"convention": "drake", "x": [0, 0, 1]}},
      "state.drake.x: List should have at least 4 items"),
     ({"state": {"q": [1.5, -3.0]}}, "state.seed.dq: Field required"),
