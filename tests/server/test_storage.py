@@ -168,10 +168,14 @@ def test_sigterm_during_load_shuts_down_cleanly(tmp_path, database_url):
 
 def test_a_crash_leaves_no_temporary_folder_behind(tmp_path):
     # Before: kill -9 left a gait-explorer-libraries-* folder in the temporary directory.
-    server = ServerProcess(tmp_path / "data", env=private_tmp(tmp_path)).start()
+    env = private_tmp(tmp_path)
+    server = ServerProcess(tmp_path / "data", env=env).start()
     server.json("POST", "/api/simulate", WALK)
     server.stop(signal.SIGKILL)
     assert not list((tmp_path / "tmp").glob("gait-explorer-*"))
+    # A result being written behind its response when the server died may leave its
+    # temporary file; the next start sweeps it.
+    ServerProcess(tmp_path / "data", env=env).start().stop()
     assert not list((tmp_path / "data").rglob(".tmp-*"))
 
 
