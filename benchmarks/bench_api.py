@@ -44,6 +44,7 @@ for one client (the round trip of one drag).
 from __future__ import annotations
 
 import argparse
+import asyncio
 import http.client
 import json
 import os
@@ -214,7 +215,8 @@ def _zero_dynamics_direct() -> None:
     from server.compute.tasks.walks import run_zero_dynamics
 
     body = ZeroDynamicsRequest.model_validate_json(json.dumps(zero_dynamics_body(0)))
-    run_zero_dynamics(*analyse_args(body))
+    # A compass gait's arguments need no worker (services builds only other walkers).
+    run_zero_dynamics(*asyncio.run(analyse_args(None, body)))
 
 
 def baselines() -> dict[str, float]:
