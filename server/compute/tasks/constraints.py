@@ -4,17 +4,16 @@ schema's ``from_core`` (JSON bytes; not stored)."""
 from __future__ import annotations
 
 from collections.abc import Sequence
+from typing import Any
 
 import numpy as np
 
 from gaitcore import (
     CompassGait,
     Constraint,
-    HybridZeroDynamics,
     StepPrediction,
     VirtualConstraint,
     Walker,
-    ZeroDynamics,
     admissible_interval,
     as_walker,
     feasible_band,
@@ -103,10 +102,31 @@ def default_return_map_z(z_lo: float, z_hi: float, z_star: float) -> np.ndarray:
     return np.unique(np.append(z, z_star)) if np.isfinite(z_star) and 0 < z_star < top else z
 
 
-def _iterates(steps: list[tuple[ZeroDynamics, float]], z0: float) -> StepPrediction:
+def _iterates(steps: list[tuple[Any, float]], z0: float) -> StepPrediction:
     if z0 > 0.0:
-        return predict_steps(steps, z0)
+        return predict_steps(steps, z0)  # the compass gait's or any walker's Γ_f, Ψ_f
     return StepPrediction(np.array([z0]), np.empty(0), 0, "Z0 = 0: the walker does not start")
+
+
+def _report(zd: Any, factor: Any, interval: Any, fp: Any, num: int, max_points: int,
+            step_time_z0: Sequence[float], portrait_z0: Sequence[float], iterate_steps: int,
+            return_map_z: Sequence[float] | None) -> dict[str, Any]:
+    """What the compass gait's and any walker's zero-dynamics reports share: the grid,
+    step times, portrait, restricted return map and step iterates (call it under
+    ``np.errstate``: a fast entry speed may overflow)."""
+    z_map = (default_return_map_z(interval.z_lo, interval.z_hi, fp.z_star)
+             if return_map_z is None else np.sort(np.asarray(return_map_z, dtype=float)))
+    steps = [(zd, factor.delta)] * iterate_steps
+    return dict(
+        zd=zd, factor=factor, interval=interval, fixed_point=fp,
+        grid=response_grid(num, max_points), step_time_z0=step_time_z0,
+        step_times=(zd.step_time(np.asarray(step_time_z0, dtype=float))
+                    if len(step_time_z0) else np.empty(0)),
+        portrait_z0=portrait_z0,
+        portrait=zd.speed_squared(np.asarray(portrait_z0, dtype=float)).reshape(
+            len(portrait_z0), zd.theta.size),
+        return_map=(z_map, restricted_map(z_map, factor.delta, zd.Gamma_f, zd.Psi_f)),
+        iterates=[_iterates(steps, z0) for z0 in portrait_z0])
 
 
 def run_zero_dynamics(model: CompassGait | Walker,
@@ -138,28 +158,12 @@ def run_zero_dynamics(model: CompassGait | Walker,
     u_max, fmin, mu = (limits.get(k) for k in ("u_max", "min_normal_force", "mu"))
     interval = admissible_interval(zd, u_max=u_max, min_normal_force=fmin, mu=mu)
     fp = fixed_point(zd, factor)
-    z_map = (default_return_map_z(interval.z_lo, interval.z_hi, fp.z_star)
-             if return_map_z is None else np.sort(np.asarray(return_map_z, dtype=float)))
-    steps = [(zd, factor.delta)] * iterate_steps
     with np.errstate(over="ignore", invalid="ignore"):
         analysis = ZeroDynamicsAnalysis(
-            zd=zd, after=after, factor=factor, interval=interval, fixed_point=fp,
-            grid=response_grid(num, max_points), step_time_z0=step_time_z0,
-            step_times=(zd.step_time(np.asarray(step_time_z0, dtype=float))
-                        if len(step_time_z0) else np.empty(0)),
-            portrait_z0=portrait_z0,
-            portrait=zd.speed_squared(np.asarray(portrait_z0, dtype=float)).reshape(
-                len(portrait_z0), zd.theta.size),
-            band=feasible_band(zd, u_max=u_max, min_normal_force=fmin, mu=mu),
-            return_map=(z_map, restricted_map(z_map, factor.delta, zd.Gamma_f, zd.Psi_f)),
-            iterates=[_iterates(steps, z0) for z0 in portrait_z0])
+            after=after, **_report(zd, factor, interval, fp, num, max_points, step_time_z0,
+                                   portrait_z0, iterate_steps, return_map_z),
+            band=feasible_band(zd, u_max=u_max, min_normal_force=fmin, mu=mu))
         return _json(ZeroDynamicsResult.from_core(analysis))
-
-
-def _hzd_iterates(steps: list[tuple[HybridZeroDynamics, float]], z0: float) -> StepPrediction:
-    if z0 > 0.0:
-        return predict_steps(steps, z0)  # type: ignore[arg-type]  # duck-typed: Γ_f, Ψ_f
-    return StepPrediction(np.array([z0]), np.empty(0), 0, "Z0 = 0: the walker does not start")
 
 
 def run_walker_zero_dynamics(walker: Walker, constraint: VirtualConstraint,
@@ -179,18 +183,8 @@ def run_walker_zero_dynamics(walker: Walker, constraint: VirtualConstraint,
     interval = hzd_admissible_interval(zd, torque_limits=torque_limits, min_normal_force=fmin,
                                        mu=mu)
     fp = hzd_fixed_point(zd, factor)
-    z_map = (default_return_map_z(interval.z_lo, interval.z_hi, fp.z_star)
-             if return_map_z is None else np.sort(np.asarray(return_map_z, dtype=float)))
-    steps = [(zd, factor.delta)] * iterate_steps
     with np.errstate(over="ignore", invalid="ignore"):
         analysis = WalkerZeroDynamicsAnalysis(
-            zd=zd, after=after, factor=factor, interval=interval, fixed_point=fp,
-            grid=response_grid(num, max_points), step_time_z0=step_time_z0,
-            step_times=(zd.step_time(np.asarray(step_time_z0, dtype=float))
-                        if len(step_time_z0) else np.empty(0)),
-            portrait_z0=portrait_z0,
-            portrait=zd.speed_squared(np.asarray(portrait_z0, dtype=float)).reshape(
-                len(portrait_z0), zd.theta.size),
-            return_map=(z_map, restricted_map(z_map, factor.delta, zd.Gamma_f, zd.Psi_f)),
-            iterates=[_hzd_iterates(steps, z0) for z0 in portrait_z0])
+            after=after, **_report(zd, factor, interval, fp, num, max_points, step_time_z0,
+                                   portrait_z0, iterate_steps, return_map_z))
         return _json(WalkerZeroDynamicsResult.from_core(analysis))
