@@ -89,7 +89,7 @@ __version__ = "0.1.0"
 
 from gaitcore.vhc.hzd import HybridZeroDynamics, hybrid_zero_dynamics
 from gaitcore.vhc.hzd_controller import HZDController
-from gaitcore.vhc.hzd_interval import HZDInterval, hzd_admissible_interval
+from gaitcore.vhc.hzd_interval import HZDInterval, hzd_admissible_interval, hzd_feasible_band
 from gaitcore.vhc.invariance import (
     hzd_fixed_point,
     hzd_impact_factor,
@@ -190,6 +190,7 @@ __all__ = [
     "generate_terrain",
     "hybrid_zero_dynamics",
     "hzd_admissible_interval",
+    "hzd_feasible_band",
     "hzd_fixed_point",
     "hzd_gait",
     "hzd_impact_factor",

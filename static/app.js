@@ -78,6 +78,7 @@ async function applyScenario(store, panels, scenario) {
   panels.plan.load();
   panels.analysis.load();
   await panels.walkers.load();
+  await panels.designer.restoreOutputs();
   selectTab(store, scenario.tab);
 }
 
@@ -151,6 +152,7 @@ async function main() {
   await panels.walkers.init();
   panels.optimize.init();
   designer.attachWalkers(panels.walkers);
+  await designer.restoreOutputs(); // a link's outputs, now that the Walkers tab has its walker
   panels.optimize.addEventListener("load", (e) => {
     designer.loadOutputs(e.detail.constraint, panels.walkers.spec());
     selectTab(store, "design");

@@ -119,9 +119,36 @@ def hzd_admissible_interval(zd: HybridZeroDynamics, *, torque_limits: np.ndarray
     return HZDInterval(lo, hi, lo_name, hi_name, th_lo, th_hi, lo < hi, message)
 
 
+def hzd_feasible_band(zd: HybridZeroDynamics, *, torque_limits: np.ndarray | None = None,
+                      min_normal_force: float | None = 0.0, mu: float | None = None
+                      ) -> tuple[np.ndarray, np.ndarray]:
+    """The speeds ``Z = θ̇²`` allowed at each θ of the grid, ``z_lo(θ) ≤ Z ≤ z_hi(θ)``
+    [rad²/s²], shape ``(N,)`` each: the pointwise band of the phase portrait, where every
+    limit of :func:`hzd_admissible_interval` holds (docs/theory.md §9.3, §13.4).
+
+    Each row ``q_Z Z + q_0 ≤ 0`` bounds ``Z`` at each θ alone (the torques and the reaction
+    are affine in ``Z`` there), so the band is exact on the grid. ``z_hi`` is ``inf`` where
+    nothing bounds ``Z`` from above; ``z_lo > z_hi`` where no speed is allowed (a row with
+    ``q_Z = 0`` and ``q_0 > 0`` sets ``z_hi = −inf``). The arguments as in
+    :func:`hzd_admissible_interval`, whose entry speeds are those whose curve
+    ``Z = Γ Z⁺ + Ψ`` stays in this band.
+    """
+    lo = np.full_like(zd.theta, -math.inf)
+    hi = np.full_like(zd.theta, math.inf)
+    for _, q_z, q_0 in limit_rows(zd, torque_limits=torque_limits,
+                                  min_normal_force=min_normal_force, mu=mu):
+        with np.errstate(divide="ignore", invalid="ignore"):
+            bound = -q_0 / q_z
+        hi = np.where(q_z > 0.0, np.minimum(hi, bound), hi)
+        lo = np.where(q_z < 0.0, np.maximum(lo, bound), lo)
+        hi = np.where((q_z == 0.0) & (q_0 > 0.0), -math.inf, hi)
+    return lo, hi
+
+
 def swing_clearance(zd: HybridZeroDynamics) -> np.ndarray:
     """Height of the swing foot above the stance foot's ground along the step [m], ``(N,)``."""
     return zd.swing_foot[:, 1]
 
 
-__all__ = ["HZDInterval", "hzd_admissible_interval", "limit_rows", "swing_clearance"]
+__all__ = ["HZDInterval", "hzd_admissible_interval", "hzd_feasible_band", "limit_rows",
+           "swing_clearance"]

@@ -6,6 +6,7 @@
 
 import * as api from "./api.js";
 import { CanvasPlot, MISSING, viridis } from "./canvasplot.js";
+import { CompassOnly } from "./compass_only.js";
 import { el, field, fmt, setStatus } from "./dom.js";
 import { JobProgress } from "./jobs.js";
 
@@ -139,11 +140,13 @@ export class Analysis {
     this.runButton = el("button", { type: "button", id: "analysis-run", text: "Run", onclick: () => this.run() });
     this.downloads = el("div", { class: "actions", id: "analysis-downloads", hidden: true });
     this.job = new JobProgress("analysis");
+    this.compassOnly = new CompassOnly(this.store, "analysis-compass-only",
+                                       "The basin, bifurcation and shape analyses");
     this.caption = el("figcaption", { id: "analysis-caption" });
     this.plotHost = el("div", { class: "plot analysis-plot", id: "analysis-plot" });
     this.legend = el("ul", { class: "legend", id: "analysis-legend" });
     this.readout = el("p", { class: "hint readout-line", id: "analysis-readout", "aria-live": "polite" });
-    r.append(
+    r.append(this.compassOnly.root,
       el("div", { class: "card" }, el("div", { class: "field-grid" }, this.kindField.root), this.about,
         ...Object.values(this.grids),
         el("div", { class: "actions" }, this.runButton, this.downloads), this.job.root, this.status),
@@ -154,6 +157,7 @@ export class Analysis {
     this.plot.canvas.addEventListener("pointermove", (e) => this._hover(e));
     this.plot.canvas.addEventListener("click", (e) => this._open(e));
     this._kind(false);
+    this.compassOnly.guard(this.runButton);
   }
 
   load() {
@@ -212,6 +216,7 @@ export class Analysis {
   }
 
   async run() {
+    if (this.compassOnly.blocked) return;
     const kind = this.kind(), def = KINDS[kind];
     for (const f of Object.values(this.fields[kind])) f.setError(null);
     setStatus(this.status, `Submitting the ${def.title.toLowerCase()}…`);
@@ -245,7 +250,7 @@ export class Analysis {
       if (err instanceof api.ApiError && err.status === 422) this._placeErrors(err, kind);
       else setStatus(this.status, err.message, "error");
     } finally {
-      this.runButton.disabled = false;
+      this.runButton.disabled = this.compassOnly.blocked;
     }
   }
 

@@ -129,7 +129,22 @@ export class Designer extends EventTarget {
         if (constraint && this.gaitDesign) s.design.slope = this.gaitDesign.slope;
       });
     }
-    this.load();
+    // A scenario with outputs designs the page's walker: shown once the Walkers tab has it
+    // (restoreOutputs).
+    if (this.store.s.outputs === null || this.store.s.outputs === undefined) this.load();
+  }
+
+  /** Show the scenario's outputs for the Walkers tab's walker (after start-up, a link, an
+   * import); a scenario without them keeps the compass gait's designer. */
+  async restoreOutputs() {
+    const outputs = this.store.s.outputs;
+    if (outputs === null || outputs === undefined) return;
+    if (!this.walkers || !this.walkers.description) {
+      this.store.update((s) => { s.outputs = null; }, { source: "designer" });
+      this.load();
+      return;
+    }
+    await this.loadOutputs(outputs, null, { record: false });
   }
 
   _build() {
@@ -167,7 +182,7 @@ export class Designer extends EventTarget {
                                         text: "Start from the initial design", onclick: () => this._startWalker() });
     const f = this.f;
     this.outputs = new OutputEditors();
-    this.outputs.addEventListener("edit", () => this.refresh());
+    this.outputs.addEventListener("edit", () => this._outputsEdited());
     this.outputs.addEventListener("dragend", () => this._dragEnded());
     this.editorNode = el("div", { class: "plot editor-host" });
     this.editor = new BezierEditor(this.editorNode);
@@ -205,8 +220,11 @@ export class Designer extends EventTarget {
       portrait: el("div", { class: "plot", id: "plot-portrait" }),
       map: el("div", { class: "plot", id: "plot-return-map" }),
     };
+    // Undo and redo step through the compass gait's and the outputs' edits alike; the row
+    // sits under the editor shown (_showFamily).
+    this.historyRow = el("div", { class: "actions", id: "design-history" }, this.undoButton, this.redoButton);
     this.compassEditor = el("figure", { class: "card" }, el("figcaption", { text: "Constraint φ(θ): drag a handle, or focus it and use ↑/↓ (Shift ×10, Alt ×0.1), ←/→ for the next" }),
-      this.editorNode, this.coeffList, el("div", { class: "actions" }, this.undoButton, this.redoButton));
+      this.editorNode, this.coeffList, this.historyRow);
     r.append(
       el("h2", { text: "Gait designer" }), this.availability, controls, this.compassEditor, this.outputs.root,
       this.status,
@@ -290,11 +308,18 @@ export class Designer extends EventTarget {
       : `q2 = ${c.slope} q1 + ${c.offset} on θ ∈ [${c.theta0}, ${c.thetaf}]`;
   }
 
-  /** Keep the gait as it is before a change (a burst of edits, e.g. one drag, is one step). */
-  _remember() {
+  /** What undo restores: the compass gait and the outputs (null: the compass designer). */
+  _snapshot() {
+    return { gait: structuredClone(this.store.s.gait), outputs: structuredClone(this.store.s.outputs ?? null) };
+  }
+
+  /** Keep the design as it is before a change (a burst of edits, e.g. one drag, is one
+   * step); `before`: a snapshot taken earlier (a change that waited for the server). */
+  _remember(before = null) {
     const now = performance.now();
+    if (before !== null) this.history.at = 0;
     if (now - this.history.at > 400 || !this.history.undo.length) {
-      this.history.undo.push(structuredClone(this.store.s.gait));
+      this.history.undo.push(before ?? this._snapshot());
       if (this.history.undo.length > 100) this.history.undo.shift();
     }
     this.history.at = now;
@@ -313,13 +338,24 @@ export class Designer extends EventTarget {
 
   _travel(from, to) {
     if (!from.length) return;
-    to.push(structuredClone(this.store.s.gait));
-    const gait = from.pop();
+    to.push(this._snapshot());
+    const { gait, outputs } = from.pop();
     this.history.at = 0;
-    this.store.update((s) => { s.gait = gait; }, { source: "designer" });
+    this.store.update((s) => { s.gait = gait; s.outputs = outputs; }, { source: "designer" });
     this._historyButtons();
+    if (outputs !== null) {
+      this.loadOutputs(outputs, null, { record: false });
+      return;
+    }
     this.load();
     this.dispatchEvent(new CustomEvent("gait"));
+  }
+
+  /** An output's handle moved (the editors hold the new constraint): the scenario follows. */
+  _outputsEdited() {
+    this._remember();
+    this.store.update((s) => { s.outputs = structuredClone(this.outputs.constraint); }, { source: "designer" });
+    this.refresh();
   }
 
   /** Load a constraint spec from elsewhere (a shape-sweep cell), with the design limits
@@ -330,6 +366,7 @@ export class Designer extends EventTarget {
     this._remember();
     this.store.update((s) => {
       s.gait = { source: "custom", constraint: structuredClone(constraint) };
+      s.outputs = null;
       Object.assign(s.design, design);
     });
     this.load();
@@ -563,7 +600,14 @@ export class Designer extends EventTarget {
     label();
     walkers.addEventListener("change", () => {
       label();
-      if (this.mode === "walker") this._startWalker();
+      if (this.mode !== "walker" || this._outputsFor === JSON.stringify(walkers.spec())) return;
+      // Another walker: outputs designed for the last one can neither stand nor be undone to.
+      const fits = (e) => e.outputs === null;
+      this.history.undo = this.history.undo.filter(fits);
+      this.history.redo = this.history.redo.filter(fits);
+      this._historyButtons();
+      this.store.update((s) => { s.outputs = null; }, { source: "designer" });
+      this._startWalker();
     });
     // A pick the page adopts as its walker (walker.js) is designed for at once.
     walkers.addEventListener("adopted", () => {
@@ -576,8 +620,15 @@ export class Designer extends EventTarget {
 
   /** Design for the compass gait of the left panel, or for the Walkers tab's walker. */
   useFamily(family) {
-    if (family === "walker") this._startWalker();
-    else this.load();
+    if (family === "walker") {
+      this._startWalker();
+      return;
+    }
+    if (this.store.s.outputs !== null && this.store.s.outputs !== undefined) {
+      this._remember();
+      this.store.update((s) => { s.outputs = null; }, { source: "designer" });
+    }
+    this.load();
   }
 
   _showFamily(family) {
@@ -588,6 +639,7 @@ export class Designer extends EventTarget {
     for (const node of [this.compassFields, this.compassEditor]) node.hidden = walker;
     this.walkerFields.hidden = !walker;
     this.outputs.root.hidden = !walker;
+    (walker ? this.outputs.root : this.compassEditor).append(this.historyRow);
     if (walker) {
       this.bezierFields.hidden = true;
       this.lineFields.hidden = true;
@@ -604,11 +656,14 @@ export class Designer extends EventTarget {
   /**
    * Edit a general walker's outputs: `constraint` is an 'outputs' spec or the `constraint` of a
    * POST /api/gaits/optimize result (H0, c, theta_plus, theta_minus, degree, coefficients), or
-   * {kind: "initial", step_length}; `spec` the walker (default the Walkers tab's pick).
+   * {kind: "initial", step_length}; `spec` the walker (default the Walkers tab's pick). The
+   * server's resolved outputs become the scenario's (`outputs`, so a link keeps them); one
+   * step to undo unless `record` is false (a restored link, an undo).
    */
-  async loadOutputs(constraint, spec = null) {
+  async loadOutputs(constraint, spec = null, { record = true } = {}) {
     if (!this.walkers && !spec) return;
     const model = spec ?? this.walkers.spec();
+    const before = this._snapshot();
     const name = this.walkers?.description ? (this.walkers.description.preset || this.walkers.description.name) : "walker";
     this._showFamily("walker");
     this.walkerSpec = model;
@@ -620,6 +675,9 @@ export class Designer extends EventTarget {
     try {
       const out = await api.post("/api/constraints/evaluate", body);
       if (seq !== this.seq || this.mode !== "walker") return;
+      if (record) this._remember(before);
+      this.store.update((s) => { s.outputs = structuredClone(out.constraint); }, { source: "designer" });
+      this._outputsFor = JSON.stringify(model);
       this.outputs.set(out.constraint, out.outputs.map((o) => o.name), out.walker || name);
       this.outputs.setCurves(out);
       setStatus(this.status, "");
@@ -699,9 +757,8 @@ export class Designer extends EventTarget {
       dash: admissible(z0) ? undefined : [5, 4], width: z0 === star ? 2.5 : 1.5,
       stroke: z0 === star ? "#c92a2a" : undefined,
     }));
-    // The speeds allowed at each θ under the limits, as the API gives them (feasible_band;
-    // z_hi null: nothing bounds Z above there).
-    // A general walker's answer has no pointwise band: its portrait is not shaded.
+    // The speeds allowed at each θ under the limits, as the API gives them (feasible_band,
+    // the compass gait's and any walker's; z_hi null: nothing bounds Z above there).
     const band = zd.feasible_band;
     const big = 1e9;
     this.portraitShade = band ? [

@@ -5,6 +5,7 @@
 
 import * as api from "./api.js";
 import { el, field, fmt, setStatus, showFieldErrors } from "./dom.js";
+import { CompassOnly } from "./compass_only.js";
 import { JobProgress } from "./jobs.js";
 import { unitCircle } from "./plots.js";
 
@@ -35,13 +36,15 @@ export class LimitCycle {
     this.circle = el("div", { class: "circle-host", id: "cycle-eigenvalues" });
     this.downloads = el("div", { class: "actions", id: "cycle-downloads", hidden: true });
     this.job = new JobProgress("limit-cycle search");
-    this.root.append(el("h2", { text: "Limit cycle" }),
+    this.compassOnly = new CompassOnly(this.store, "cycle-compass-only", "Limit-cycle searches");
+    this.root.append(el("h2", { text: "Limit cycle" }), this.compassOnly.root,
       el("div", { class: "card" }, el("div", { class: "field-grid" }, f.slope.root, f.controller.root, f.guess.root),
         el("div", { class: "actions" }, this.useLast, this.runButton), this.job.root, this.status),
       el("div", { class: "plot-grid" },
         el("section", { class: "card" }, el("h3", { text: "Fixed point" }), this.readout, this.downloads),
         el("figure", { class: "card" }, el("figcaption", { text: "Return-map eigenvalues and the unit circle (inside: stable)" }), this.circle)));
     this.simulate.addEventListener("result", () => { this.useLast.disabled = false; });
+    this.compassOnly.guard(this.runButton);
   }
 
   load() {
@@ -79,6 +82,7 @@ export class LimitCycle {
   }
 
   async run() {
+    if (this.compassOnly.blocked) return;
     this.runButton.disabled = true;
     this.f.guess.setError(null);
     this.f.slope.setError(null);
@@ -107,7 +111,7 @@ export class LimitCycle {
         setStatus(this.status, err.message, "error");
       }
     } finally {
-      this.runButton.disabled = false;
+      this.runButton.disabled = this.compassOnly.blocked;
     }
   }
 

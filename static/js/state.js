@@ -55,6 +55,9 @@ export function defaultScenario() {
     model: { preset: "goswami", parameters: null },
     walker: null,
     gait: { source: "flat", constraint: null },
+    // The Design view's outputs for the page's walker (an 'outputs' spec: H0, c, θ⁺, θ⁻,
+    // degree, one Bézier row per motor); null: it designs the compass gait's `gait`.
+    outputs: null,
     design: { slope: 0, u_max: null, mu: null, min_normal_force: 0 },
     simulate: {
       terrain: structuredClone(GENTLE_TERRAINS.random_blocks),
@@ -180,6 +183,9 @@ export function scenarioFromRequest(data) {
   if (!isCompass(model)) {
     s.walker = model;
     s.simulate.general = generalFromRequest(data);
+    // The gait held is what the Design view designs, as the compass gait's constraint is.
+    const { kind: _, ...gait } = s.simulate.general.gait ?? {};
+    if (s.simulate.general.gait) s.outputs = { kind: "outputs", ...gait };
     return s;
   }
   if (typeof model === "string") s.model = { preset: model, parameters: null };

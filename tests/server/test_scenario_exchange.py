@@ -19,6 +19,7 @@ from server.api.schemas.constraint import constraint_dict
 from server.api.schemas.walker_description import posture
 from server.cli.main import main as cli_main
 from server.compute.recipes import OnConstraintStart
+from tests.server.rabbit_gait import rabbit_gait
 
 ROOT = Path(__file__).resolve().parents[2]
 STATE_JS = ROOT / "static" / "js" / "state.js"
@@ -35,6 +36,15 @@ PAGE_EDITS = {
     "rabbit": "s.walker = 'rabbit'; s.simulate.steps = 2; s.simulate.terrain = { kind: 'flat' };"
               "Object.assign(s.simulate.general, { controller: 'joint_pd', q: RABBIT_Q,"
               " dq: RABBIT_Q.map(() => 0) });",
+    # RABBIT's four outputs designed in Design (one Bézier row per motor, the 'outputs'
+    # spec) and held by the HZD controller in Simulate (the same fields without the kind),
+    # started on the gait at its fixed point.
+    "rabbit_outputs": "s.walker = 'rabbit'; s.simulate.steps = 2;"
+                      "s.simulate.terrain = { kind: 'flat' };"
+                      "s.outputs = OUTPUTS; s.design = { slope: 0, u_max: 150, mu: 0.6,"
+                      " min_normal_force: 0 };"
+                      "Object.assign(s.simulate.general, { controller: 'hzd', gait: GAIT,"
+                      " gaitSource: 'designed', start: 'gait' });",
 }
 
 
@@ -54,17 +64,31 @@ def run_state_js(tmp_path: Path, script: str) -> object:
     return json.loads(done.stdout)
 
 
-def exported(tmp_path: Path, case: str) -> dict:
-    """The file the page's "Export scenario" writes for the page state ``case``."""
+def rabbit_outputs() -> dict:
+    """RABBIT's optimal gait as the Design view holds it: the 'outputs' spec the API
+    resolves it to (four outputs, Bézier degree 5)."""
+    return {"kind": "outputs", **rabbit_gait()[1]}
+
+
+def page_state(case: str) -> str:
+    """Script lines that build the page state ``case`` as ``s``."""
     constraint = constraint_dict(hzd_gait("flat").constraint)
     parameters = {"leg_mass": 5.0, "leg_length": 1.0, "leg_com_from_foot": 0.5,
                   "leg_inertia": 0.01, "hip_mass": 10.0, "gravity": 9.81}
     rabbit_q = posture(walker_preset("rabbit"))[0].tolist()
-    script = (f"const CONSTRAINT = {json.dumps(constraint)};"
-              f"const PARAMETERS = {json.dumps(parameters)};"
-              f"const RABBIT_Q = {json.dumps(rabbit_q)};"
-              f"const s = st.defaultScenario(); {PAGE_EDITS[case]} return st.exportScenario(s);")
-    return run_state_js(tmp_path, script)
+    outputs = rabbit_outputs() if case == "rabbit_outputs" else None
+    gait = rabbit_gait()[1] if case == "rabbit_outputs" else None
+    return (f"const CONSTRAINT = {json.dumps(constraint)};"
+            f"const PARAMETERS = {json.dumps(parameters)};"
+            f"const RABBIT_Q = {json.dumps(rabbit_q)};"
+            f"const OUTPUTS = {json.dumps(outputs)};"
+            f"const GAIT = {json.dumps(gait)};"
+            f"const s = st.defaultScenario(); {PAGE_EDITS[case]}")
+
+
+def exported(tmp_path: Path, case: str) -> dict:
+    """The file the page's "Export scenario" writes for the page state ``case``."""
+    return run_state_js(tmp_path, page_state(case) + "return st.exportScenario(s);")
 
 
 def cli_json(tmp_path: Path, scenario: dict, capsys) -> tuple[int, dict | str]:
@@ -97,6 +121,40 @@ def test_an_exported_scenario_is_a_request_the_api_and_the_cli_answer_alike(
     if case == "rabbit":  # the picked walker is the request's, in its own five coordinates
         assert body["model"] == "rabbit" and body["state"]["convention"] == "seed"
         assert rest["walker"]["name"] == "rabbit" and len(rest["trajectory"]["q"][0]) == 5
+    if case == "rabbit_outputs":  # the designed outputs, held as they were, walk
+        assert body["controller"]["constraint"] == rabbit_gait()[1]
+        assert rest["ok"] and len(rest["steps"]) == 2
+
+
+def test_a_link_keeps_a_walkers_outputs_to_the_bit_and_stays_short(client, tmp_path):
+    """RABBIT's 4 outputs of degree 5 in a link (the URL's #s= part): read back, the same
+    scenario to the bit, so the Design view asks POST /api/zero-dynamics the same question
+    and gets the same interval, δ and Z*. The link stays far below what browsers take
+    (about 2 MB in Chromium, 64 k characters in Safari); 8000 characters is the bound kept
+    for a link that is also pasted into mail and chat."""
+    out = run_state_js(tmp_path, page_state("rabbit_outputs")
+                       + "const hash = st.encodeHash(s);"
+                       "return { hash, saved: s, back: st.decodeHash(hash) };")
+    assert out["back"] == out["saved"]  # every double round-trips through JSON
+    assert out["back"]["outputs"] == rabbit_outputs()
+    assert len(out["hash"]) < 8000, len(out["hash"])
+    design = out["back"]["design"]
+    body = {"model": "rabbit", "constraint": out["back"]["outputs"], "u_max": design["u_max"],
+            "mu": design["mu"], "min_normal_force": design["min_normal_force"]}
+    a = client.post("/api/zero-dynamics", json=body)
+    b = client.post("/api/zero-dynamics", json={**body, "constraint": rabbit_outputs()})
+    assert a.status_code == 200, a.text
+    assert a.json() == b.json()
+    assert a.json()["fixed_point"]["z_star"] is not None
+
+
+def test_an_imported_walker_walk_is_designed_in_design(tmp_path):
+    """An exported HZD walk imports with its gait held in Simulate and designed in Design
+    (the scenario's outputs), as a compass VHC walk's constraint is the designer's."""
+    scenario = exported(tmp_path, "rabbit_outputs")
+    back = run_state_js(tmp_path, f"return st.parseScenario({json.dumps(scenario)});")
+    assert back["outputs"] == rabbit_outputs()
+    assert back["simulate"]["general"]["gait"] == rabbit_gait()[1]
 
 
 @pytest.mark.parametrize("case", list(PAGE_EDITS))

@@ -60,7 +60,7 @@ async def analyse_args(services: Services, body: ZeroDynamicsRequest) -> tuple[A
                          "answer WalkerZeroDynamicsResult by gaitcore's hybrid zero dynamics "
                          "(docs/theory.md §13): the same quantities, one torque per motor "
                          "(`u_max` bounds every motor; default the walker's own limits), "
-                         "limits named 'torque:<joint>', no pointwise band. The compass "
+                         "limits named 'torque:<joint>', and their pointwise band. The compass "
                          "gait's kinds need a compass walker (a 422 says so).")
 async def analyse(body: Annotated[ZeroDynamicsRequest, Body(openapi_examples=EXAMPLES)],
                   services: ServicesDep) -> Response:

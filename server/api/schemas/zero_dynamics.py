@@ -224,6 +224,11 @@ def _finite(x: float) -> float | None:
     return float(x) if math.isfinite(x) else None
 
 
+def _band(band: tuple[np.ndarray, np.ndarray], k: np.ndarray) -> FeasibleBand:
+    """The band on the response grid ``k`` (an infinite edge is serialised as null)."""
+    return FeasibleBand.model_construct(z_lo=band[0][k].tolist(), z_hi=band[1][k].tolist())
+
+
 def _resolved(c: Constraint) -> ResolvedConstraint:
     spec: dict[str, Any] = constraint_dict(c)
     return ResolvedConstraint.model_construct(**spec)
@@ -307,8 +312,7 @@ class ZeroDynamicsResult(BaseModel):
             portrait=[PortraitCurve.model_construct(z0=float(z0), Z=a.portrait[i, k].tolist(),
                                                     completes=bool(np.all(a.portrait[i] > 0.0)))
                       for i, z0 in enumerate(a.portrait_z0)],
-            feasible_band=FeasibleBand.model_construct(z_lo=a.band[0][k].tolist(),
-                                                       z_hi=a.band[1][k].tolist()),
+            feasible_band=_band(a.band, k),
             return_map=ReturnMap.model_construct(z=a.return_map[0].tolist(),
                                                  z_next=a.return_map[1].tolist()),
             step_iterates=[StepIterates.model_construct(
@@ -361,7 +365,8 @@ class MotorTorque(BaseModel):
 @dataclass(frozen=True, eq=False)
 class WalkerZeroDynamicsAnalysis:
     """What gaitcore computed for one request on a general walker's outputs, the input of
-    :meth:`WalkerZeroDynamicsResult.from_core` (fields as :class:`ZeroDynamicsAnalysis`)."""
+    :meth:`WalkerZeroDynamicsResult.from_core` (fields as :class:`ZeroDynamicsAnalysis`;
+    ``band``: :func:`gaitcore.hzd_feasible_band`)."""
 
     zd: HybridZeroDynamics
     after: VirtualConstraint
@@ -373,6 +378,7 @@ class WalkerZeroDynamicsAnalysis:
     step_times: np.ndarray
     portrait_z0: Sequence[float]
     portrait: np.ndarray
+    band: tuple[np.ndarray, np.ndarray]
     return_map: tuple[np.ndarray, np.ndarray]
     iterates: Sequence[StepPrediction]
 
@@ -420,6 +426,10 @@ class WalkerZeroDynamicsResult(BaseModel):
     fixed_point: FixedPointOut
     step_times: list[StepTime]
     portrait: list[PortraitCurve]
+    feasible_band: FeasibleBand = Field(description="the speeds allowed at each θ under "
+                                                    "every motor's torque limit, the normal "
+                                                    "force and friction "
+                                                    "(gaitcore.hzd_feasible_band)")
     return_map: ReturnMap
     step_iterates: list[StepIterates] = Field(description="one per portrait_z0")
 
@@ -465,6 +475,7 @@ class WalkerZeroDynamicsResult(BaseModel):
             portrait=[PortraitCurve.model_construct(z0=float(z0), Z=a.portrait[i, k].tolist(),
                                                     completes=bool(np.all(a.portrait[i] > 0.0)))
                       for i, z0 in enumerate(a.portrait_z0)],
+            feasible_band=_band(a.band, k),
             return_map=ReturnMap.model_construct(z=a.return_map[0].tolist(),
                                                  z_next=a.return_map[1].tolist()),
             step_iterates=[StepIterates.model_construct(

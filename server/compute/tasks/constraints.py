@@ -20,6 +20,7 @@ from gaitcore import (
     fixed_point,
     hybrid_zero_dynamics,
     hzd_admissible_interval,
+    hzd_feasible_band,
     hzd_fixed_point,
     hzd_impact_factor,
     impact_factor,
@@ -174,17 +175,19 @@ def run_walker_zero_dynamics(walker: Walker, constraint: VirtualConstraint,
                              return_map_z: Sequence[float] | None = None) -> bytes:
     """The same report for any walker's outputs, by gaitcore's hybrid zero dynamics
     (docs/theory.md §13): ``hybrid_zero_dynamics``, ``hzd_admissible_interval`` (every
-    motor's limit ``u_max``, default the walker's own), ``hzd_impact_factor`` and
-    ``hzd_fixed_point``; see :class:`WalkerZeroDynamicsResult`."""
+    motor's limit ``u_max``, default the walker's own), ``hzd_feasible_band`` (the same
+    limits at each θ), ``hzd_impact_factor`` and ``hzd_fixed_point``; see
+    :class:`WalkerZeroDynamicsResult`."""
     zd = hybrid_zero_dynamics(walker, constraint, num=num, normal=normal)
     factor = hzd_impact_factor(walker, constraint, after)
     u_max, fmin, mu = (limits.get(k) for k in ("u_max", "min_normal_force", "mu"))
     torque_limits = None if u_max is None else np.full(len(walker.actuated), float(u_max))
-    interval = hzd_admissible_interval(zd, torque_limits=torque_limits, min_normal_force=fmin,
-                                       mu=mu)
+    limit_args: dict[str, Any] = dict(torque_limits=torque_limits, min_normal_force=fmin, mu=mu)
+    interval = hzd_admissible_interval(zd, **limit_args)
     fp = hzd_fixed_point(zd, factor)
     with np.errstate(over="ignore", invalid="ignore"):
         analysis = WalkerZeroDynamicsAnalysis(
             after=after, **_report(zd, factor, interval, fp, num, max_points, step_time_z0,
-                                   portrait_z0, iterate_steps, return_map_z))
+                                   portrait_z0, iterate_steps, return_map_z),
+            band=hzd_feasible_band(zd, **limit_args))
         return _json(WalkerZeroDynamicsResult.from_core(analysis))
