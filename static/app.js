@@ -153,6 +153,16 @@ async function main() {
   panels.optimize.init();
   designer.attachWalkers(panels.walkers);
   await designer.restoreOutputs(); // a link's outputs, now that the Walkers tab has its walker
+  designer.addEventListener("simulate-outputs", async (e) => {
+    try {
+      simulate.general.useGait(e.detail, "designed in Design");
+    } catch (err) {
+      setStatus(status, `Cannot simulate these outputs: ${err.message}`, "error");
+      return;
+    }
+    selectTab(store, "simulate");
+    await simulate.run();
+  });
   panels.optimize.addEventListener("load", (e) => {
     designer.loadOutputs(e.detail.constraint, panels.walkers.spec());
     selectTab(store, "design");

@@ -180,6 +180,13 @@ export class Designer extends EventTarget {
                                  hint: "feet apart at the strike; straight-line outputs" });
     this.restartButton = el("button", { type: "button", class: "secondary", id: "outputs-restart",
                                         text: "Start from the initial design", onclick: () => this._startWalker() });
+    // The outputs as the HZD controller holds them (its constraint has no kind): walked in
+    // Simulate, as the compass gait's VHC walks the compass designer's curve.
+    this.simulateButton = el("button", { type: "button", class: "secondary", id: "outputs-simulate",
+                                         text: "Simulate these outputs", onclick: () => {
+        const { kind: _, ...gait } = this.store.s.outputs ?? {};
+        if (this.store.s.outputs) this.dispatchEvent(new CustomEvent("simulate-outputs", { detail: gait }));
+      } });
     const f = this.f;
     this.outputs = new OutputEditors();
     this.outputs.addEventListener("edit", () => this._outputsEdited());
@@ -207,7 +214,7 @@ export class Designer extends EventTarget {
     this.lineFields = el("div", { class: "field-grid" }, f.line_slope.root, f.offset.root);
     this.compassFields = el("div", { class: "field-grid" }, f.source.root, f.kind.root, f.theta0.root, f.thetaf.root);
     this.walkerFields = el("div", { class: "field-grid", hidden: true }, f.step_length.root,
-                           el("div", { class: "actions" }, this.restartButton));
+                           el("div", { class: "actions" }, this.restartButton, this.simulateButton));
     const controls = el("div", { class: "designer-controls" },
       el("div", { class: "field-grid" }, f.family.root),
       this.compassFields, this.walkerFields, this.bezierFields, this.lineFields,

@@ -3,22 +3,14 @@ hip torque, "simulate from this cycle", undo/redo in the designer, labels in err
 messages instead of raw API paths, and a clean label for the centre-of-mass field.
 """
 
-import pytest
 
 from tests.ui_helpers import (
-    chromium,
     open_page,
     scenario,
     settled,
     shot,
     wait_for,
 )
-
-if chromium() is None:
-    pytest.skip("Debian chromium is not installed (apt-get install chromium)",
-                allow_module_level=True)
-playwright = pytest.importorskip("playwright.sync_api")
-
 
 #: Served without the live 3D view (tests/browser/conftest.py).
 VIZ = False

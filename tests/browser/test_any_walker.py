@@ -23,13 +23,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from tests.ui_helpers import chromium, open_page, scenario, scenario_url, scene_box, shot, wait_for
+from tests.ui_helpers import open_page, scenario, scenario_url, scene_box, shot, wait_for
 from tests.viz_helpers import hue_counts
-
-if chromium() is None:
-    pytest.skip("Debian chromium is not installed (apt-get install chromium)",
-                allow_module_level=True)
-playwright = pytest.importorskip("playwright.sync_api")
 
 RABBIT_JOINTS = 5
 RABBIT_MOTORS = 4
@@ -151,7 +146,6 @@ def test_rabbit_from_a_found_gait_to_its_walk_plots_and_export(browser, server, 
     finally:
         page.close()
     assert rec.errors == [], rec.errors
-
 
 
 def test_a_bad_start_is_named_beside_its_field_and_a_compass_preset_is_the_compass(

@@ -9,7 +9,6 @@ a drag keeps one analysis in flight, never abandoning requests the server is wor
 import pytest
 
 from tests.ui_helpers import (
-    chromium,
     open_page,
     phone_shot,
     scenario,
@@ -17,12 +16,6 @@ from tests.ui_helpers import (
     shot,
     wait_for,
 )
-
-if chromium() is None:
-    pytest.skip("Debian chromium is not installed (apt-get install chromium)",
-                allow_module_level=True)
-playwright = pytest.importorskip("playwright.sync_api")
-
 
 #: Served without the live 3D view (tests/browser/conftest.py).
 VIZ = False

@@ -5,12 +5,7 @@ with one pick."""
 
 import pytest
 
-from tests.ui_helpers import ARTIFACTS, chromium, open_page, wait_for
-
-if chromium() is None:
-    pytest.skip("Debian chromium is not installed (apt-get install chromium)",
-                allow_module_level=True)
-playwright = pytest.importorskip("playwright.sync_api")
+from tests.ui_helpers import ARTIFACTS, open_page, wait_for
 
 #: Served without the live 3D view (tests/browser/conftest.py).
 VIZ = False

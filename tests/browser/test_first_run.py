@@ -5,10 +5,8 @@ random blocks) must walk all its steps; switching the terrain kind starts from v
 the default walker walks, and a trip shows when the user asks for harder terrain.
 """
 
-import pytest
 
 from tests.ui_helpers import (
-    chromium,
     open_page,
     phone_shot,
     scenario,
@@ -16,11 +14,6 @@ from tests.ui_helpers import (
     wait_for,
     walker_in_view,
 )
-
-if chromium() is None:
-    pytest.skip("Debian chromium is not installed (apt-get install chromium)",
-                allow_module_level=True)
-playwright = pytest.importorskip("playwright.sync_api")
 
 
 def _run(page, rec) -> str:

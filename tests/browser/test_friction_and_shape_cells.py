@@ -4,14 +4,7 @@ clicked, loads its constraint into Design."""
 
 import math
 
-import pytest
-
-from tests.ui_helpers import chromium, open_page, settled, shot, wait_for
-
-if chromium() is None:
-    pytest.skip("Debian chromium is not installed (apt-get install chromium)",
-                allow_module_level=True)
-playwright = pytest.importorskip("playwright.sync_api")
+from tests.ui_helpers import open_page, settled, shot, wait_for
 
 #: Served without the live 3D view (tests/browser/conftest.py).
 VIZ = False

@@ -3,10 +3,8 @@ drawn with the goal and a legend, and which walker the primitive library is for 
 tab plans for the walker picked in the Walkers tab; the default library is heavy_hip's).
 """
 
-import pytest
 
 from tests.ui_helpers import (
-    chromium,
     open_page,
     phone_shot,
     scenario,
@@ -14,11 +12,6 @@ from tests.ui_helpers import (
     shot,
     wait_for,
 )
-
-if chromium() is None:
-    pytest.skip("Debian chromium is not installed (apt-get install chromium)",
-                allow_module_level=True)
-playwright = pytest.importorskip("playwright.sync_api")
 
 #: Blocks of up to ±10 cm: beyond every configuration of the default library.
 HARD = {"generator": "random_blocks", "seed": 3, "length": 5, "block_length": [0.6, 1.2],

@@ -9,7 +9,6 @@ Slow: the library's optimal gait takes about a minute on a quiet machine.
 import pytest
 
 from tests.ui_helpers import (
-    chromium,
     open_page,
     scenario,
     scenario_url,
@@ -17,11 +16,6 @@ from tests.ui_helpers import (
     wait_for,
     walker_in_view,
 )
-
-if chromium() is None:
-    pytest.skip("Debian chromium is not installed (apt-get install chromium)",
-                allow_module_level=True)
-playwright = pytest.importorskip("playwright.sync_api")
 
 pytestmark = pytest.mark.slow
 

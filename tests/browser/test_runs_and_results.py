@@ -16,18 +16,12 @@ import pytest
 
 from tests.reference import PASSIVE_FIXED_POINT, PASSIVE_PERIOD
 from tests.ui_helpers import (
-    chromium,
     open_page,
     phone_shot,
     scenario,
     scenario_url,
     shot,
 )
-
-if chromium() is None:
-    pytest.skip("Debian chromium is not installed (apt-get install chromium)",
-                allow_module_level=True)
-playwright = pytest.importorskip("playwright.sync_api")
 
 #: Drake's passive fixed point on the 0.0525 rad slope (README reference values).
 PASSIVE = list(PASSIVE_FIXED_POINT)

@@ -18,7 +18,6 @@ from tests.ui_helpers import (
     ARTIFACTS,
     LAPTOP,
     PHONE,
-    chromium,
     scenario,
     scene_box,
     settled,
@@ -26,11 +25,6 @@ from tests.ui_helpers import (
     wait_for,
 )
 from tests.viz_helpers import hue_counts
-
-if chromium() is None:
-    pytest.skip("Debian chromium is not installed (apt-get install chromium)",
-                allow_module_level=True)
-playwright = pytest.importorskip("playwright.sync_api")
 
 LOCAL_HOSTS = {"127.0.0.1", "localhost"}
 

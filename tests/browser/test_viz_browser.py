@@ -8,11 +8,10 @@ the stance leg, orange the swing leg, green the terrain (see ``server.viz.scene`
 import time
 
 import numpy as np
-import pytest
 
+from server.viz.service import VizService
 from tests.viz_helpers import (
     ARTIFACTS,
-    chromium,
     free_port,
     hue_counts,
     passive_walk,
@@ -20,13 +19,6 @@ from tests.viz_helpers import (
     stairs,
     wait_for,
 )
-
-if chromium() is None:
-    pytest.skip("Debian chromium is not installed (apt-get install chromium)",
-                allow_module_level=True)
-playwright = pytest.importorskip("playwright.sync_api")
-
-from server.viz.service import VizService  # noqa: E402
 
 VIEWPORT = {"width": 1280, "height": 720}
 #: The part of the canvas that holds the scene: left of the GUI panel, below the notice,

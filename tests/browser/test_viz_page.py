@@ -16,24 +16,16 @@ machine's speed: which process draws the view, and how many frames the server se
 import json
 import time
 
-import pytest
-
 from tests.ui_helpers import (
     ARTIFACTS,
     LAPTOP,
     PHONE,
-    chromium,
     open_page,
     scene_box,
     shot,
     wait_for,
 )
 from tests.viz_helpers import hue_counts
-
-if chromium() is None:
-    pytest.skip("Debian chromium is not installed (apt-get install chromium)",
-                allow_module_level=True)
-playwright = pytest.importorskip("playwright.sync_api")
 
 #: The explorer's live playback rate (server.viz.viewer.APP_FPS).
 APP_FPS = 30.0

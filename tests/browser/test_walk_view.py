@@ -22,12 +22,9 @@ import io
 import re
 import urllib.request
 
-import pytest
-
 from tests.ui_helpers import (
     PHONE,
     SHEET_TOP,
-    chromium,
     open_page,
     scenario,
     shot,
@@ -35,11 +32,6 @@ from tests.ui_helpers import (
     walker_in_view,
 )
 from tests.viz_helpers import hue_counts
-
-if chromium() is None:
-    pytest.skip("Debian chromium is not installed (apt-get install chromium)",
-                allow_module_level=True)
-playwright = pytest.importorskip("playwright.sync_api")
 
 NOT_FOUND = "non-existent component"
 

@@ -3,15 +3,9 @@ RABBIT, see it drawn to scale with its parameters, find a gait for a target spee
 progress shown, and read the result; a hostile URDF is refused with the server's reason
 (and the page keeps its walker)."""
 
-import pytest
 
-from tests.ui_helpers import chromium, open_page, phone_shot, shot, wait_for
+from tests.ui_helpers import open_page, phone_shot, shot, wait_for
 from tests.viz_helpers import hue_counts
-
-if chromium() is None:
-    pytest.skip("Debian chromium is not installed (apt-get install chromium)",
-                allow_module_level=True)
-playwright = pytest.importorskip("playwright.sync_api")
 
 VIZ = False  # the walker's drawing is the page's own canvas
 
