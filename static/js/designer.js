@@ -196,7 +196,7 @@ export class Designer extends EventTarget {
     this.editor.addEventListener("edit", (e) => this._coefficientsEdited(e.detail.coefficients));
     this.editor.addEventListener("dragend", () => this._dragEnded());
     this.coeffList = el("p", { class: "coefficients mono", id: "gait-coefficients" });
-    this.history = { undo: [], redo: [], at: 0 };
+    this.history = { undo: [], redo: [], at: 0, dragging: false };
     this.undoButton = el("button", { type: "button", class: "secondary", id: "gait-undo", text: "↶ Undo", disabled: true,
                                      title: "Undo the last change of the gait (Ctrl+Z)", onclick: () => this.undo() });
     this.redoButton = el("button", { type: "button", class: "secondary", id: "gait-redo", text: "↷ Redo", disabled: true,
@@ -320,15 +320,19 @@ export class Designer extends EventTarget {
     return { gait: structuredClone(this.store.s.gait), outputs: structuredClone(this.store.s.outputs ?? null) };
   }
 
-  /** Keep the design as it is before a change (a burst of edits, e.g. one drag, is one
-   * step); `before`: a snapshot taken earlier (a change that waited for the server). */
+  /** Keep the design as it is before a change (one drag, however slow, or a burst of
+   * edits is one step); `before`: a snapshot taken earlier (a change that waited for the
+   * server). */
   _remember(before = null) {
     const now = performance.now();
+    const dragging = before === null && (this.mode === "walker" ? this.outputs.dragging : this.editor.dragging !== null);
     if (before !== null) this.history.at = 0;
-    if (now - this.history.at > 400 || !this.history.undo.length) {
+    const sameDrag = dragging && this.history.dragging;
+    if (!sameDrag && (now - this.history.at > 400 || !this.history.undo.length)) {
       this.history.undo.push(before ?? this._snapshot());
       if (this.history.undo.length > 100) this.history.undo.shift();
     }
+    this.history.dragging = dragging;
     this.history.at = now;
     this.history.redo = [];
     this._historyButtons();
@@ -581,6 +585,7 @@ export class Designer extends EventTarget {
 
   /** A drag ended: its last answer's portrait gets the speeds it asks for. */
   async _dragEnded() {
+    this.history.dragging = false; // the next drag is a step of its own
     if (this._inFlight || !this.result || !this.available.zd) return; // that analysis refines
     const seq = this.seq, speeds = this.result.portrait.map((c) => c.z0);
     this.root.dataset.busy = "true";

@@ -16,43 +16,18 @@ beside the field it names.
 
 from __future__ import annotations
 
-import io
 import json
 from pathlib import Path
 
 import numpy as np
 import pytest
 
+from tests.browser.rabbit_flow import find_a_fast_gait, scene_pixels
 from tests.ui_helpers import open_page, scenario, scenario_url, scene_box, shot, wait_for
 from tests.viz_helpers import hue_counts
 
 RABBIT_JOINTS = 5
 RABBIT_MOTORS = 4
-
-
-def _scene(page) -> np.ndarray:
-    """The 3D view's uncovered scene as RGB pixels."""
-    from PIL import Image
-
-    png = page.locator("#viz-frame").screenshot()
-    x0, y0, x1, y1 = scene_box(page)
-    return np.asarray(Image.open(io.BytesIO(png)).convert("RGB"))[y0:y1, x0:x1]
-
-
-def _find_a_fast_gait(page) -> dict:
-    """Find a gait for RABBIT with the search's cheapest settings that still reach the
-    optimum (few phase samples, a low degree); returns the result the page shows."""
-    page.click("#tab-walkers")
-    page.select_option("#walker-pick", "rabbit")
-    page.wait_for_selector("#walker-canvas[data-walker=rabbit]")
-    page.click("#opt-search summary")
-    page.fill("#opt-num", "21")
-    page.fill("#opt-degree", "4")
-    page.click("#opt-run")
-    page.wait_for_selector("#optimize-panel:not([data-state=running])", timeout=600_000)
-    assert page.get_attribute("#optimize-panel", "data-state") == "optimal", \
-        page.text_content("#opt-status")
-    return page.evaluate("window.gaitExplorer.panels.optimize.result")
 
 
 def test_rabbit_from_a_found_gait_to_its_walk_plots_and_export(browser, server, tmp_path):
@@ -61,7 +36,7 @@ def test_rabbit_from_a_found_gait_to_its_walk_plots_and_export(browser, server, 
         # The Simulate tab follows the pick: RABBIT's coordinates, its motors, its controllers.
         page.click("#tab-simulate")
         page.select_option("#sim-terrain-kind", "flat")
-        gait = _find_a_fast_gait(page)
+        gait = find_a_fast_gait(page)
         body = rec.posted("/api/gaits/optimize")[-1]
         assert body["model"] == "rabbit" and body["num"] == 21 and body["degree"] == 4
         assert len(gait["constraint"]["H0"]) == RABBIT_MOTORS
@@ -95,8 +70,8 @@ def test_rabbit_from_a_found_gait_to_its_walk_plots_and_export(browser, server, 
         wait_for(lambda: hue_counts(page.locator("#viz-frame").screenshot(),
                                     scene_box(page))["stance"] > 150,
                  timeout=120, what="the walker in the 3D view")
-        first = _scene(page)
-        wait_for(lambda: np.any(_scene(page) != first), timeout=60,
+        first = scene_pixels(page)
+        wait_for(lambda: np.any(scene_pixels(page) != first), timeout=60,
                  what="the 3D view's next frame")
         shot(page, "any_walker_rabbit_walks_1280.png")
 
@@ -226,6 +201,39 @@ def test_a_cancelled_rabbit_walk_keeps_what_it_walked(browser, server, rabbit_ga
         assert page.get_attribute("#plot-iterates", "data-points") == str(k)
         page.wait_for_selector(f"#viz-panel[data-shown='{result['result_id']}']", timeout=120_000)
         shot(page, "any_walker_rabbit_cancelled_1280.png")
+    finally:
+        page.close()
+    assert rec.errors == [], rec.errors
+
+
+def test_the_compass_gaits_searches_say_what_another_walker_uses(browser, server):
+    """The limit-cycle search and the basin, bifurcation and shape analyses are the compass
+    gait's (the API answers another walker with a 422): with RABBIT the page's walker their
+    runs are disabled, saying why and what to use; a compass preset enables them again."""
+    page, rec = open_page(browser, server)
+    try:
+        page.click("#tab-walkers")
+        page.select_option("#walker-pick", "rabbit")
+        page.wait_for_selector("#walker-panel[data-walker=rabbit]", state="attached")
+        for tab, notice, run in (("cycle", "#cycle-compass-only", "#cycle-run"),
+                                 ("analysis", "#analysis-compass-only", "#analysis-run")):
+            page.click(f"#tab-{tab}")
+            page.wait_for_selector(f"{notice}:not([hidden])")
+            text = page.text_content(notice)
+            assert "rabbit" in text and "compass gait" in text, text
+            assert "Find a gait" in text and "Design" in text and "Simulate" in text, text
+            assert page.is_disabled(run)
+            assert page.get_attribute(run, "title") in text
+            shot(page, f"any_walker_{tab}_is_the_compass_gaits_1280.png")
+        page.click("#tab-walkers")
+        page.select_option("#walker-pick", "goswami")
+        page.wait_for_selector("#walker-panel[data-walker=goswami]", state="attached")
+        for notice, run in (("#cycle-compass-only", "#cycle-run"),
+                            ("#analysis-compass-only", "#analysis-run")):
+            page.wait_for_selector(notice, state="hidden")
+            assert page.is_enabled(run)
+        assert not [u for u in rec.requests if "/api/jobs/limit-cycle" in u
+                    or "/api/analysis/" in u]  # nothing was sent to be refused
     finally:
         page.close()
     assert rec.errors == [], rec.errors

@@ -1,11 +1,12 @@
 """The designer for a general walker: RABBIT (the Walkers tab's pick) gets one curve editor
 per motor, labelled by joint, and dragging a control point moves the interval and δ the
 page shows to the API's answer for the dragged constraint; the compass designer is back
-with one pick."""
+with one pick. The outputs are the scenario's: undo and redo step through their edits, and
+a link opens them in a fresh page, which asks the API the same question to the bit."""
 
 import pytest
 
-from tests.ui_helpers import ARTIFACTS, open_page, wait_for
+from tests.ui_helpers import ARTIFACTS, open_page, scenario, shot, wait_for
 
 #: Served without the live 3D view (tests/browser/conftest.py).
 VIZ = False
@@ -23,6 +24,94 @@ def _answered(page, seq: str | None) -> str:
 def _readout(page) -> dict[str, str]:
     return {k: page.get_attribute(f"#{k}", "data-value")
             for k in ("interval-lo", "interval-hi", "impact-delta", "fixed-point")}
+
+
+def _drag(page, motor: str, index: int, dy: float) -> None:
+    """Drag output ``motor``'s handle ``index`` by ``dy`` pixels (up: negative), in steps."""
+    handle = page.locator(f'#output-editors figure[data-output="{motor}"] '
+                          f'.handle[data-index="{index}"]')
+    handle.scroll_into_view_if_needed()
+    box = handle.bounding_box()
+    x, y = box["x"] + box["width"] / 2, box["y"] + box["height"] / 2
+    page.mouse.move(x, y)
+    page.mouse.down()
+    for k in range(1, 11):
+        page.mouse.move(x, y + dy * k / 10)
+    page.mouse.up()
+
+
+def _shows(page, outputs: dict) -> None:
+    """Wait until the designer holds ``outputs`` (the scenario's and the editors') and has
+    answered for them."""
+    held = """() => { const g = window.gaitExplorer;
+                      return [g.store.s.outputs, g.panels.designer.outputs.constraint]; }"""
+    wait_for(lambda: page.evaluate(held) == [outputs, outputs]
+             and not page.get_attribute("#view-design", "data-busy")
+             and page.get_attribute("#view-design", "data-state") == "ok",
+             timeout=120, what="the designer's answer for the outputs")
+
+
+def test_rabbits_outputs_survive_a_link_and_undo_steps_through_them(browser, server):
+    page, rec = open_page(browser, server)
+    try:
+        page.click("#tab-walkers")
+        page.select_option("#walker-pick", "rabbit")
+        page.wait_for_selector("#walker-panel[data-walker=rabbit]", state="attached")
+        page.click("#tab-design")
+        seq = page.get_attribute("#view-design", "data-seq")
+        page.select_option("#design-family", "walker")
+        _answered(page, seq)
+        initial = page.evaluate("window.gaitExplorer.store.s.outputs")
+        assert initial["kind"] == "outputs" and len(initial["coefficients"]) == 4
+        first = _readout(page)
+        assert page.is_enabled("#gait-undo")  # from the compass designer, one step
+        assert page.is_visible("#outputs-designer #design-history")
+
+        _drag(page, "left_knee", 2, -30)
+        wait_for(lambda: page.evaluate("window.gaitExplorer.store.s.outputs") != initial,
+                 timeout=60, what="the drag in the scenario")
+        dragged = page.evaluate("window.gaitExplorer.store.s.outputs")
+        _shows(page, dragged)
+        assert dragged["coefficients"][0][2] > initial["coefficients"][0][2]
+        assert dragged["coefficients"][1:] == initial["coefficients"][1:]
+        edited = _readout(page)
+        assert edited != first
+
+        # One drag is one step back and one step forward, with the API's numbers of each.
+        page.click("#gait-undo")
+        _shows(page, initial)
+        assert _readout(page) == first
+        page.click("#gait-redo")
+        _shows(page, dragged)
+        assert _readout(page) == edited
+        assert page.is_disabled("#gait-redo")
+
+        # The link: the outputs and limits as they were, the same request to the bit.
+        wait_for(lambda: scenario(page)["outputs"] == dragged, timeout=30,
+                 what="the link holding the outputs")
+        link = page.url
+        print(f"link length with RABBIT's 4 outputs of degree 5: {len(link)} characters")
+        assert len(link) < 8000  # tests/server/test_scenario_exchange.py says why
+        wait_for(lambda: rec.posted("/api/zero-dynamics")[-1]["portrait_z0"], timeout=60,
+                 what="the refined portrait")
+        asked = rec.posted("/api/zero-dynamics")[-1]
+        assert asked["constraint"] == dragged and asked["model"] == "rabbit"
+        other, other_rec = open_page(browser, server, url=link, settle=False)
+        try:
+            other.wait_for_selector("#view-design[data-family=walker]", state="attached",
+                                    timeout=60_000)
+            _shows(other, dragged)
+            wait_for(lambda: other_rec.posted("/api/zero-dynamics")[-1] == asked, timeout=120,
+                     what="the fresh page's request, the same as the first page's")
+            _shows(other, dragged)
+            assert _readout(other) == edited
+            assert other.locator("#output-editors figure.output-editor").count() == 4
+            shot(other, "designer_rabbit_outputs_from_a_link_1280.png")
+        finally:
+            other.close()
+    finally:
+        page.close()
+    assert rec.errors == [], rec.errors
 
 
 def test_rabbit_gets_one_editor_per_motor_and_a_drag_moves_the_apis_numbers(browser, server):

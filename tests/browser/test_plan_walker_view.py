@@ -1,21 +1,28 @@
-"""The Plan tab plans for the walker picked in the Walkers tab: with RABBIT picked, the
-heavy-hip default library is named as another walker's, a small RABBIT library is built
-(a job with progress), planned over ±5 cm blocks, executed in the full simulation, and
-the walk of five links plays in the 3D view.
+"""The explorer for any walker, RABBIT from end to end in one page: picked in the Walkers
+tab, a gait found ("Find a gait"), edited in Design (one step to undo), simulated
+("Simulate this gait") and seen walking in the 3D view (its pixels change between frames);
+then the Plan tab plans for it: the heavy-hip default library is named as another
+walker's, a small RABBIT library is built (a job with progress), planned over ±5 cm
+blocks, executed in the full simulation, and the walk of five links plays in the 3D view.
 
-Slow: the library's optimal gait takes about a minute on a quiet machine.
+Slow: the gait search and the library's optimal gait take about a minute each on a quiet
+machine.
 """
 
+import numpy as np
 import pytest
 
+from tests.browser.rabbit_flow import find_a_fast_gait, scene_pixels
 from tests.ui_helpers import (
     open_page,
     scenario,
     scenario_url,
+    scene_box,
     shot,
     wait_for,
     walker_in_view,
 )
+from tests.viz_helpers import hue_counts
 
 pytestmark = pytest.mark.slow
 
@@ -38,6 +45,7 @@ def test_rabbit_builds_plans_over_blocks_and_walks_in_3d(browser, server):
                                timeout=60_000)
         page.select_option("#walker-pick", "rabbit")
         page.wait_for_selector("#walker-panel[data-walker=rabbit]", timeout=60_000)
+        _find_edit_and_walk(page)
         page.click("#tab-plan")
         page.wait_for_selector("#plan-library option", state="attached", timeout=60_000)
         if page.get_attribute("#plan-library-walker", "data-match") != "true":
@@ -71,3 +79,40 @@ def test_rabbit_builds_plans_over_blocks_and_walks_in_3d(browser, server):
         shot(page, "plan_rabbit_blocks_walk_1280.png")
     finally:
         page.close()
+
+
+def _find_edit_and_walk(page) -> None:
+    """Find a gait for the picked RABBIT, edit it in Design (one step to undo and redo),
+    then simulate it and see it walk in the 3D view."""
+    gait = find_a_fast_gait(page)
+    held = "window.gaitExplorer.store.s.outputs"
+    before = page.evaluate(held)
+    page.click("#opt-load")  # "Edit in Design"
+    page.wait_for_selector("#view-design[data-family=walker]", timeout=60_000)
+    wait_for(lambda: page.evaluate(held) == {"kind": "outputs", **gait["constraint"]}
+             and page.get_attribute("#view-design", "data-state") == "ok"
+             and not page.get_attribute("#view-design", "data-busy"),
+             timeout=120, what="the found gait in the designer")
+    assert page.locator("#output-editors figure.output-editor").count() == 4
+    assert page.get_attribute("#fixed-point", "data-value")
+    shot(page, "issue_flow_rabbit_gait_in_design_1280.png")
+    page.click("#gait-undo")  # one step: back to what Design showed before
+    wait_for(lambda: page.evaluate(held) == before, timeout=60, what="the undone load")
+    page.click("#gait-redo")
+    wait_for(lambda: page.evaluate(held) == {"kind": "outputs", **gait["constraint"]},
+             timeout=60, what="the redone load")
+
+    page.click("#tab-walkers")
+    page.click("#opt-simulate")
+    page.wait_for_selector("#view-simulate[data-state=steps_done]", timeout=300_000)
+    result = page.evaluate("window.gaitExplorer.panels.simulate.result")
+    assert result["walker"]["name"] == "rabbit" and result["steps"]
+    page.wait_for_selector(f"#viz-panel[data-shown='{result['result_id']}']", timeout=120_000)
+    page.locator("#viz-frame").scroll_into_view_if_needed()
+    wait_for(lambda: hue_counts(page.locator("#viz-frame").screenshot(),
+                                scene_box(page))["stance"] > 150,
+             timeout=300, what="the walker in the 3D view")
+    first = scene_pixels(page)
+    wait_for(lambda: np.any(scene_pixels(page) != first), timeout=120,
+             what="the 3D view's next frame")
+    shot(page, "issue_flow_rabbit_walks_1280.png")

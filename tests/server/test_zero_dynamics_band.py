@@ -56,7 +56,7 @@ def test_a_general_walkers_band_is_gaitcores(client, rabbit, limits):
     # The admissible interval's ends are the band's: a curve from inside it stays inside.
     adm = body["admissible"]
     assert adm["feasible"]
-    z0 = 0.5 * (adm["z_lo"] + adm["z_hi"])
+    z0 = 1.5 * adm["z_lo"] if adm["z_hi"] is None else 0.5 * (adm["z_lo"] + adm["z_hi"])
     curve = zd.speed_squared(z0)
     assert np.all((curve >= lo) & (curve <= hi))
 
@@ -77,4 +77,4 @@ def test_the_compass_gait_as_outputs_has_the_compass_gaits_band(client):
         b = np.array(general["feasible_band"][edge], dtype=float)
         assert np.array_equal(np.isnan(a), np.isnan(b)), edge  # nulls where the other's
         np.testing.assert_allclose(b[~np.isnan(b)], a[~np.isnan(a)], rtol=1e-6, atol=1e-9)
-    assert np.any(np.array(general["feasible_band"]["z_lo"]) > 0.0)  # more than Z > 0
+    assert any(v is not None for v in general["feasible_band"]["z_hi"])  # the limits bind
