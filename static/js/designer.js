@@ -784,6 +784,7 @@ export class Designer extends EventTarget {
       shade: () => this.portraitShade, overlay: () => (this.orbit && this.mode === "compass" ? [this.orbit] : []),
     });
     this.portraitPlot.setData(zd.theta, curves);
+    this.plots.portrait.dataset.band = String(band ? band.z_lo.length : 0);
     this.plots.portrait.dataset.entrySpeeds = JSON.stringify(zd.portrait.map((c) => c.z0));
     this.plots.portrait.dataset.curves = JSON.stringify(zd.portrait.map((c) => c.Z[c.Z.length - 1]));
   }

@@ -163,6 +163,12 @@ def test_rabbit_gets_one_editor_per_motor_and_a_drag_moves_the_apis_numbers(brow
         if zd["admissible"]["z_lo"] is not None:
             assert float(after["interval-lo"]) == pytest.approx(zd["admissible"]["z_lo"],
                                                                 rel=1e-12)
+        # The portrait is shaded by the API's pointwise band at every θ it answered.
+        shown = page.evaluate("window.gaitExplorer.panels.designer.result")
+        assert page.get_attribute("#plot-portrait", "data-band") == str(len(shown["theta"]))
+        assert any(v is not None for v in shown["feasible_band"]["z_hi"])
+        shade = page.evaluate("window.gaitExplorer.panels.designer.portraitShade")
+        assert shade[0]["hi"] == [v or 0 for v in shown["feasible_band"]["z_lo"]]
         ARTIFACTS.mkdir(exist_ok=True)
         page.screenshot(path=str(ARTIFACTS / "designer_rabbit_four_outputs_1280.png"),
                         full_page=True)
