@@ -41,12 +41,16 @@ from gaitcore.planning.walker_library import (
 from gaitcore.vhc.optimize import GaitLimits
 
 SPECS = {
-    # Four step lengths, the torso leaned back, upright and forward (speeds to choose
-    # from), and the hip lowered with a lower foothold (less height to fall through).
-    "rabbit": GaitLibrarySpec(step_lengths=(0.25, 0.3, 0.35, 0.4),
-                              shapes=((1.0, -0.15), (1.0, 0.0), (1.0, 0.15)), hip_drop=1.0,
-                              torque_limit=150.0, limits=GaitLimits(
-                                  mu=0.6, min_clearance=0.1, torque_limits=150.0)),
+    # Five step lengths, the torso leaned back twice as far, back, upright and forward
+    # (speeds to choose from: the far lean brakes before a 5 cm drop), the hip lowered
+    # with a lower foothold (less height to fall through); every primitive raised to
+    # degree 9, leaving and reaching the impacts without curvature (else friction fails
+    # there at speed), the stance shin kept turning forward.
+    "rabbit": GaitLibrarySpec(step_lengths=(0.2, 0.25, 0.3, 0.35, 0.4),
+                              shapes=((1.0, -0.3), (1.0, -0.15), (1.0, 0.0), (1.0, 0.15)),
+                              hip_drop=1.0, torque_limit=150.0, limits=GaitLimits(
+                                  mu=0.6, min_clearance=0.1, torque_limits=150.0),
+                              stance_rate=0.05, elevation=4, smooth_ends=("start", "end")),
     "three_link": GaitLibrarySpec(speed=0.5, limits=GaitLimits(swing_path=False)),
 }
 RUN_UP = 3.0

@@ -24,12 +24,13 @@ the viability map and the planners work on it unchanged.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
-from scipy.optimize import least_squares
+from scipy.optimize import least_squares, linprog
 
 from gaitcore.model.walker import Walker
 from gaitcore.planning.library import (
@@ -72,12 +73,26 @@ class GaitLibrarySpec:
         grid: zero-dynamics grid points per primitive.
         min_step_length: the simulator's guard ignores the swing foot until it is this
             far ahead of the stance foot [m].
-        degree: Bézier degree of every output.
+        degree: Bézier degree of every output of the optimal gaits.
+        elevation: the primitives' degree is ``degree + elevation`` (≥ 0): each is
+            designed at ``degree`` and raised exactly (the same curve), which leaves more
+            inner columns free between the impact's two and the end's two for
+            ``stance_rate`` to reshape.
+        smooth_ends: ``"start"`` sets ``α₂ = 2α₁ − α₀``, ``"end"`` sets
+            ``α_{M−2} = 2α_{M−1} − α_M``: the outputs leave the impact (reach the next)
+            without curvature in the phase. Else a primitive between unlike
+            configurations bends sharply there, and the joints' acceleration at high
+            speed pulls the stance foot sideways beyond friction (or off the ground)
+            right after the impact or just before the next.
         pairs: explicit configurations instead of the grid (not supported: None).
         hip_drop: for a step down, the pre-impact hip is drawn to the flat posture's
             hip lowered by this share of the drop, in [0, 1] (the stance knee bends
             instead of the walker pitching forward to reach down). 0 moves every joint
             least, as before; a step up always draws the hip up with the foothold.
+        stance_rate: None, or the least rate ``dq[0]/dθ`` [–] (> 0) the stance link keeps
+            in a primitive whose designed path would turn it back: its inner columns are
+            changed least to keep it (:func:`stance_link_forward`); None leaves such a
+            primitive infeasible.
     """
 
     step_lengths: tuple[float, ...] = (0.3, 0.35, 0.4)
@@ -93,6 +108,9 @@ class GaitLibrarySpec:
     degree: int = 5
     pairs: None = None
     hip_drop: float = 0.0
+    stance_rate: float | None = None
+    elevation: int = 0
+    smooth_ends: tuple[str, ...] = ()
 
     def __post_init__(self) -> None:
         for name in ("step_lengths", "height_changes"):
@@ -107,6 +125,21 @@ class GaitLibrarySpec:
         object.__setattr__(self, "shapes", _shapes(self.shapes))
         if not (isinstance(self.hip_drop, (int, float)) and 0.0 <= self.hip_drop <= 1.0):
             raise ValueError(f"hip_drop must lie in [0, 1], got {self.hip_drop!r}")
+        if not (isinstance(self.elevation, int) and 0 <= self.elevation <= 8):
+            raise ValueError(f"elevation must be an integer in [0, 8], got {self.elevation!r}")
+        if isinstance(self.smooth_ends, list):
+            object.__setattr__(self, "smooth_ends", tuple(self.smooth_ends))
+        ends = self.smooth_ends
+        if not (isinstance(ends, tuple) and set(ends) <= {"start", "end"}
+                and len(set(ends)) == len(ends)):
+            raise ValueError(f"smooth_ends must hold 'start' and/or 'end' once, got {ends!r}")
+        if self.degree + self.elevation - 3 <= len(ends):
+            raise ValueError(f"smooth_ends {ends!r} leaves no inner column free at degree "
+                             f"{self.degree + self.elevation}: raise elevation")
+        r = self.stance_rate
+        if r is not None and not (isinstance(r, (int, float)) and math.isfinite(r)
+                                  and 0.0 < r < 1.0):
+            raise ValueError(f"stance_rate must be None or a number in (0, 1), got {r!r}")
         n = len(self.step_lengths) * len(self.height_changes)
         if n > MAX_CONFIGURATIONS:
             raise ValueError(f"at most {MAX_CONFIGURATIONS} configurations, got {n}")
@@ -120,6 +153,11 @@ class GaitLibrarySpec:
             raise ValueError("pairs: a general walker's library takes the grid only")
 
     @property
+    def primitive_degree(self) -> int:
+        """The primitives' Bézier degree."""
+        return self.degree + self.elevation
+
+    @property
     def configurations(self) -> np.ndarray:
         """``(step_length, height_change)`` of every configuration, shape ``(C, 2)``."""
         lengths, heights = np.meshgrid(self.step_lengths, self.height_changes, indexing="ij")
@@ -130,6 +168,13 @@ class GaitLibrarySpec:
                                              "speed", "mu", "min_normal_force",
                                              "torque_limit", "grid", "min_step_length",
                                              "degree", "hip_drop")}
+        # The new choices' defaults are left out: older specs read and hash the same.
+        if self.stance_rate is not None:
+            out["stance_rate"] = self.stance_rate
+        if self.elevation:
+            out["elevation"] = self.elevation
+        if self.smooth_ends:
+            out["smooth_ends"] = list(self.smooth_ends)
         lim = self.limits
         out["limits"] = {"mu": lim.mu, "min_clearance": lim.min_clearance,
                          "torque_limits": lim.torque_limits, "margin": lim.margin,
@@ -208,6 +253,19 @@ def optimal_gaits(walker: Walker, spec: GaitLibrarySpec, progress: Progress | No
     return gaits
 
 
+def elevated(vc: VirtualConstraint, degree: int) -> VirtualConstraint:
+    """``vc`` as a Bézier curve of ``degree`` ≥ its own: the same curve
+    (``α'_i = i/(M+1) α_{i−1} + (1 − i/(M+1)) α_i`` per degree raised)."""
+    a = np.asarray(vc.coefficients, dtype=float)
+    if degree < a.shape[1] - 1:
+        raise ValueError(f"cannot lower a constraint's degree {a.shape[1] - 1} to {degree}")
+    while a.shape[1] - 1 < degree:
+        big_m = a.shape[1] - 1
+        t = np.arange(1, big_m + 1) / (big_m + 1)
+        a = np.column_stack([a[:, 0], t * a[:, :-1] + (1.0 - t) * a[:, 1:], a[:, -1]])
+    return vc if a.shape == np.shape(vc.coefficients) else vc.with_coefficients(a)
+
+
 def _posture(walker: Walker, vc: VirtualConstraint, length: float, height: float,
              hip_drop: float = 0.0) -> _Posture:
     """The nearest posture to ``vc``'s pre-impact one with the swing foot at
@@ -247,6 +305,72 @@ def _posture(walker: Walker, vc: VirtualConstraint, length: float, height: float
     return _Posture(q=q, v=v / float(vc.c @ v), bend=_bend(vc))
 
 
+def stance_link_forward(vc: VirtualConstraint, rate: float, first: int = 2,
+                        last: int | None = None, samples: int = 201
+                        ) -> VirtualConstraint | None:
+    """``vc`` with its inner columns changed least (in the largest change of
+    ``w α_i``, w the stance link's row of ``[H₀; c]⁻¹``) so that the stance link turns
+    forward at least at ``rate`` per unit phase everywhere: ``dq₀/dθ ≥ rate`` at
+    ``samples`` evenly spaced ``s``; None if no inner columns do.
+
+    ``q₀(θ) = w h_d(θ) + w_θ θ`` is linear in the Bézier columns, and so is its slope
+    ``w_θ + (M/Δθ) Σ_i (w α_{i+1} − w α_i) b_{i,M−1}(s)``: a linear programme in the
+    inner columns' component along ``w`` (the impact fixes ``α₀, α₁``, the end posture
+    and direction ``α_{M−1}, α_M``, so the impacts stay invariant).
+    """
+    a = np.array(vc.coefficients, dtype=float)
+    big_m = vc.degree
+    inverse = np.linalg.inv(np.vstack([vc.H0, vc.c]))
+    w, w_theta = inverse[0, :-1], float(inverse[0, -1])
+    p = w @ a
+    s = np.linspace(0.0, 1.0, samples)
+    basis = np.stack([math.comb(big_m - 1, i) * s**i * (1.0 - s) ** (big_m - 1 - i)
+                      for i in range(big_m)], axis=1)                     # (S, M)
+    slope = big_m / vc.span * (basis @ (np.eye(big_m + 1, k=1) - np.eye(big_m + 1))[:-1])
+    inner = np.arange(first, big_m - 1 if last is None else last + 1)
+    n = inner.size
+    # Unknowns: the changes d of w α_inner and their bounds t (|d| ≤ t); least max t.
+    cost = np.r_[np.zeros(n), 1.0]
+    a_ub = np.vstack([np.hstack([-slope[:, inner], np.zeros((s.size, 1))]),
+                      np.hstack([np.eye(n), -np.ones((n, 1))]),
+                      np.hstack([-np.eye(n), -np.ones((n, 1))])])
+    b_ub = np.r_[w_theta + slope @ p - rate, np.zeros(2 * n)]
+    res = linprog(cost, A_ub=a_ub, b_ub=b_ub, bounds=[(None, None)] * n + [(0.0, None)])
+    if res.status != 0:
+        return None
+    a[:, inner] += np.outer(w / float(w @ w), res.x[:n])
+    return vc.with_coefficients(a)
+
+
+def _forward_direction(posture: _Posture, c: np.ndarray, rate: float) -> _Posture:
+    """``posture`` with the least change of its velocity direction (``c v = 1`` kept) that
+    has the stance link turning forward at ``rate`` at least as the foot lands
+    (``v₀ ≥ rate``): an optimal gait may land with its stance link turning back, which
+    the simulator takes for walking backwards."""
+    if posture.v[0] >= rate:
+        return posture
+    rows = np.vstack([np.eye(c.size)[0], c])
+    v = posture.v + np.linalg.pinv(rows) @ np.array([rate - posture.v[0], 0.0])
+    return _Posture(q=posture.q, v=v, bend=posture.bend)
+
+
+def _smooth_ends(vc: VirtualConstraint, ends: tuple[str, ...]) -> VirtualConstraint:
+    """``vc`` with ``α₂ = 2α₁ − α₀`` (``"start"`` in ``ends``) and/or
+    ``α_{M−2} = 2α_{M−1} − α_M`` (``"end"``): the outputs leave the impact, or reach the
+    next, without curvature in the phase (``d²h_d/dθ² = 0`` there)."""
+    a = np.array(vc.coefficients, dtype=float)
+    if "start" in ends:
+        a[:, 2] = 2.0 * a[:, 1] - a[:, 0]
+    if "end" in ends:
+        a[:, -3] = 2.0 * a[:, -2] - a[:, -1]
+    return vc.with_coefficients(a)
+
+
+def _free_columns(degree: int, ends: tuple[str, ...]) -> tuple[int, int]:
+    """The first and last inner columns :func:`_smooth_ends` leaves free."""
+    return 3 if "start" in ends else 2, degree - (3 if "end" in ends else 2)
+
+
 def _shape(shape) -> tuple[float, float]:
     return (float(shape), 0.0) if np.ndim(shape) == 0 else (float(shape[0]), float(shape[1]))
 
@@ -262,8 +386,16 @@ def _analyse(args) -> dict:
         bend, lean = _shape(spec.shapes[s])
         coeffs[:, 2:spec.degree - 1] = _line(coeffs) + bend * 0.5 * (pa.bend + pb.bend)
         coeffs[1:3, 2:spec.degree - 1] += np.array([[lean], [-lean]])
-        vc = draft.with_coefficients(coeffs)
+        vc = elevated(draft.with_coefficients(coeffs), spec.primitive_degree)
+        if spec.smooth_ends:
+            vc = _smooth_ends(vc, spec.smooth_ends)
         zd = hybrid_zero_dynamics(walker, vc, num=spec.grid)
+        if spec.stance_rate is not None and not np.all(vc.tangent(zd.theta)[:, 0] > 0.0):
+            forward = stance_link_forward(vc, spec.stance_rate,
+                                          *_free_columns(vc.degree, spec.smooth_ends))
+            if forward is not None:
+                vc = forward
+                zd = hybrid_zero_dynamics(walker, vc, num=spec.grid)
     except (ValueError, SingularConstraintError, np.linalg.LinAlgError):
         return row | {"feasible": False}
     if not np.all(vc.tangent(zd.theta)[:, 0] > 0.0):
@@ -315,14 +447,16 @@ def build_walker_library(walker: Walker, spec: GaitLibrarySpec | None = None, *,
     postures = [_posture(walker, gaits[i // n_h], float(configs[i, 0]), float(configs[i, 1]),
                          spec.hip_drop) for i in range(len(configs))]
     h0, c = np.asarray(gaits[0].H0), np.asarray(gaits[0].c)
+    if spec.stance_rate is not None:
+        postures = [_forward_direction(p, c, spec.stance_rate) for p in postures]
     n = len(configs)
     jobs = [(walker, spec, a, b, s, postures[a], postures[b], h0, c) for a in range(n)
             for b in range(n) for s in range(len(spec.shapes))]
     rows = analyse_all(_analyse, jobs, workers, progress)
     # δ into b = c Δ(q⁻_b) v_b: the phase rate after the impact per unit θ̇⁻.
     delta = np.array([float(c @ strike(walker, p.q, p.v)[1]) for p in postures])
-    return assemble(walker, spec, configs, delta, rows, coefficient_shape=(h0.shape[0],
-                                                                          spec.degree + 1),
+    return assemble(walker, spec, configs, delta, rows,
+                    coefficient_shape=(h0.shape[0], spec.primitive_degree + 1),
                     torque_shape=(TABLE, h0.shape[0]), outputs=h0, phase=c)
 
 
