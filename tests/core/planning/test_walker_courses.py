@@ -1,9 +1,10 @@
 """The five-link RABBIT over seeded ±5 cm block courses (the planner benchmark's): with
-torso-lean shapes, the step-down posture and short steps, every course on which the
+torso-lean shapes (one far back, to brake before a drop), the step-down posture, short
+steps and the rough-ground shaping of every primitive, every course on which the
 exact terrain-aware recursion says a plan exists is walked to the goal by
 receding-horizon execution in the full simulation.
 
-Four optimal gaits and a 1200-primitive library take several minutes: the module is
+Five optimal gaits and a 2500-primitive library take several minutes: the module is
 slow."""
 
 import numpy as np
@@ -20,10 +21,11 @@ from gaitcore.vhc.optimize import GaitLimits
 pytestmark = pytest.mark.slow
 
 WALKER = walker_preset("rabbit")
-SPEC = GaitLibrarySpec(step_lengths=(0.25, 0.3, 0.35, 0.4),
-                       shapes=((1.0, -0.15), (1.0, 0.0), (1.0, 0.15)), hip_drop=1.0,
-                       torque_limit=150.0,
-                       limits=GaitLimits(mu=0.6, min_clearance=0.1, torque_limits=150.0))
+SPEC = GaitLibrarySpec(step_lengths=(0.2, 0.25, 0.3, 0.35, 0.4),
+                       shapes=((1.0, -0.3), (1.0, -0.15), (1.0, 0.0), (1.0, 0.15)),
+                       hip_drop=1.0, torque_limit=150.0,
+                       limits=GaitLimits(mu=0.6, min_clearance=0.1, torque_limits=150.0),
+                       stance_rate=0.05, elevation=4, smooth_ends=("start", "end"))
 
 
 def course(seed):
@@ -50,4 +52,7 @@ def test_every_viable_course_is_walked_to_the_goal():
         np.testing.assert_allclose([s.foothold for s in run.steps],
                                    [s.planned_foothold for s in run.steps], atol=1e-6)
         walked += 1
-    assert walked >= 2, f"only {walked} of the first 40 courses are viable"
+    # Without the rough-ground shaping (stance_rate, elevation, smooth_ends) the same
+    # walker had a plan on 2 of the first 20: its step-down primitives were lost to the
+    # stance-link rule or to friction right after the impact.
+    assert walked >= 36, f"only {walked} of the first 40 courses are viable"

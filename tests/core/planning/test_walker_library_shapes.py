@@ -65,8 +65,9 @@ def test_smooth_ends_leave_and_reach_the_impacts_without_curvature(gait):
 def test_stance_link_forward_reshapes_a_path_that_turns_back(gait):
     """A knee bump that makes the stance link turn back mid-step is undone by the least
     change of the inner columns: afterwards ``dq₀/dθ ≥ rate`` where the programme
-    samples it (and within 10 % between), the impact's two columns and the end's two are untouched (the
-    same ``q⁺, q̇⁺`` and ``q⁻, q̇⁻``), and only the stance link's share moves."""
+    samples it (and within 10 % between), the impact's two columns and the end's two
+    are untouched (the same ``q⁺, q̇⁺`` and ``q⁻, q̇⁻``), and only the stance link's
+    share moves."""
     up = elevated(gait, 9)
     a = np.array(up.coefficients)
     a[0, 4:6] += 1.5  # the stance knee bends and straightens fast in mid-step
