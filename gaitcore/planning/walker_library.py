@@ -20,6 +20,10 @@ leg's swing), hence more or less energy put back, which gives the planner its ch
 speeds. Each primitive keeps its ``Γ, Ψ``, admissible interval (every motor's torque
 limit, the normal force, friction) and ``δ``: the interval index, the backward recursion,
 the viability map and the planners work on it unchanged.
+
+For rough ground (docs/theory.md §11.6b) a primitive may be raised in degree, leave and
+reach its impacts without curvature (friction no longer bounds its entry speed right
+after the impact) and be reshaped, least, to keep the stance link turning forward.
 """
 
 from __future__ import annotations
