@@ -63,8 +63,6 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from _timing import median_seconds
 
-from gaitcore import CompassGait, Slope, from_drake, simulate
-
 ROOT = Path(__file__).resolve().parents[1]
 #: Per scenario: at most this many requests, and at most this many seconds.
 MAX_REQUESTS = {"dynamics": 3000, "simulate": 400, "zero_dynamics": 1500, "plan": 600}
@@ -153,8 +151,47 @@ def stop_server(proc: subprocess.Popen) -> None:
         proc.wait()
 
 
-def load(port: int, path: str, make_body, clients: int, total: int) -> dict:
-    """``total`` requests from ``clients`` threads; latencies [s], errors, wall time."""
+def _request_bytes(path: str, body: bytes) -> bytes:
+    return (f"POST {path} HTTP/1.1\r\nHost: 127.0.0.1\r\nContent-Type: application/json\r\n"
+            f"Content-Length: {len(body)}\r\n\r\n").encode() + body
+
+
+def _exchange(sock: socket.socket, request: bytes, buf: bytearray) -> tuple[int, bool]:
+    """Send one request on a keep-alive connection and read its whole response: its status
+    and whether the server keeps the connection open. Only what these responses need
+    (a Content-Length, no chunking) is parsed, so that the client costs little CPU."""
+    sock.sendall(request)
+    n = 0
+    while (end := buf.find(b"\r\n\r\n", 0, n)) < 0:
+        n += _receive(sock, buf, n)
+    head = bytes(buf[:end]).lower()
+    total = end + 4 + int(head.split(b"content-length:", 1)[1].split(b"\r\n", 1)[0])
+    if total > len(buf):
+        buf.extend(bytes(total - len(buf)))
+    while n < total:
+        n += _receive(sock, buf, n)
+    return int(head[9:12]), b"connection: close" not in head
+
+
+def _receive(sock: socket.socket, buf: bytearray, n: int) -> int:
+    with memoryview(buf) as view:
+        got = sock.recv_into(view[n:])
+    if not got:
+        raise ConnectionError("the server closed the connection")
+    return got
+
+
+def _connect(port: int) -> socket.socket:
+    sock = socket.create_connection(("127.0.0.1", port), timeout=60)
+    sock.setsockopt(socket.IPPROTO_TCP, socket.TCP_NODELAY, 1)
+    return sock
+
+
+def client_load(port: int, name: str, clients: int, total: int) -> dict:
+    """``total`` requests of scenario ``name`` from ``clients`` threads, each with its own
+    keep-alive connection: latencies [s], error statuses, wall time and this process's
+    CPU time [s]. Runs in a process of its own (:func:`load`)."""
+    path, make_body, _ = SCENARIOS[name]
     latencies: list[float] = []
     errors: list[str] = []
     counter = iter(range(total))
@@ -162,50 +199,95 @@ def load(port: int, path: str, make_body, clients: int, total: int) -> dict:
     stop_at = time.monotonic() + MAX_SECONDS
 
     def client() -> None:
-        conn = http.client.HTTPConnection("127.0.0.1", port, timeout=60)
+        sock, buf = _connect(port), bytearray(1 << 20)
         while time.monotonic() < stop_at:
             with lock:
                 i = next(counter, None)
             if i is None:
                 break
-            body = json.dumps(make_body(i))
+            request = _request_bytes(path, json.dumps(make_body(i)).encode())
             t0 = time.perf_counter()
             try:
-                conn.request("POST", path, body, {"content-type": "application/json"})
-                response = conn.getresponse()
-                response.read()
-                ok = response.status == 200
+                status, keep = _exchange(sock, request, buf)
             except OSError as exc:
-                ok, response = False, exc
-                conn = http.client.HTTPConnection("127.0.0.1", port, timeout=60)
+                status, keep = exc, False
             dt = time.perf_counter() - t0
             with lock:
                 latencies.append(dt)
-                if not ok:
-                    errors.append(str(getattr(response, "status", response)))
-        conn.close()
+                if status != 200:
+                    errors.append(str(status))
+            if not keep:
+                sock.close()
+                sock = _connect(port)
+        sock.close()
 
     threads = [threading.Thread(target=client) for _ in range(clients)]
-    t0 = time.perf_counter()
+    cpu0, t0 = time.process_time(), time.perf_counter()
     for t in threads:
         t.start()
     for t in threads:
         t.join()
-    wall = time.perf_counter() - t0
-    return summarise(latencies, len(errors), wall)
+    return {"latencies": latencies, "errors": errors, "wall": time.perf_counter() - t0,
+            "cpu": time.process_time() - cpu0}
 
 
-def summarise(latencies: list[float], errors: int, wall: float) -> dict:
+def _session_cpu(session: int) -> dict[str, float]:
+    """CPU time [s] so far of the server started in session ``session``: its event loop
+    (the main thread), its other threads (the result store's writer, blocking reads) and
+    its child processes (the workers and their forkserver)."""
+    tick = os.sysconf("SC_CLK_TCK")
+    out = {"loop": 0.0, "threads": 0.0, "workers": 0.0}
+
+    def fields(stat: str) -> list[str]:
+        return stat[stat.rindex(")") + 2:].split()
+
+    for entry in os.listdir("/proc"):
+        if not entry.isdigit():
+            continue
+        try:
+            with open(f"/proc/{entry}/stat") as f:
+                f_ = fields(f.read())
+        except OSError:
+            continue
+        if int(f_[3]) != session:  # field 6 of stat: the session id
+            continue
+        if int(entry) != session:
+            out["workers"] += (int(f_[11]) + int(f_[12])) / tick
+            continue
+        for tid in os.listdir(f"/proc/{entry}/task"):
+            try:
+                with open(f"/proc/{entry}/task/{tid}/stat") as f:
+                    t_ = fields(f.read())
+            except OSError:
+                continue
+            out["loop" if tid == entry else "threads"] += (int(t_[11]) + int(t_[12])) / tick
+    return out
+
+
+def load(proc: subprocess.Popen, port: int, name: str, clients: int, total: int) -> dict:
+    """:func:`client_load` in a process of its own (so that the clients share no
+    interpreter with anything else), with the CPU time the server spent meanwhile."""
+    before = _session_cpu(proc.pid)
+    run = subprocess.run([sys.executable, __file__, "--client", f"{port},{name},{clients},"
+                          f"{total}"], capture_output=True, check=True, text=True)
+    after = _session_cpu(proc.pid)
+    got = json.loads(run.stdout)
+    cpu = {k: after[k] - before[k] for k in after} | {"clients": got["cpu"]}
+    return summarise(got["latencies"], len(got["errors"]), got["wall"], cpu)
+
+
+def summarise(latencies: list[float], errors: int, wall: float, cpu: dict[str, float]) -> dict:
     lat = np.array(latencies)
     return {"n": lat.size, "errors": errors, "p50": np.percentile(lat, 50),
             "p99": np.percentile(lat, 99), "rate": lat.size / wall, "load": os.getloadavg()[0],
-            "latencies": latencies, "wall": wall}
+            "latencies": latencies, "wall": wall, "cpu": cpu}
 
 
 def pooled(rows: list[dict]) -> dict:
     """One row from several rounds: percentiles of all their requests, the total rate."""
     return {**summarise([x for r in rows for x in r["latencies"]],
-                        sum(r["errors"] for r in rows), sum(r["wall"] for r in rows)),
+                        sum(r["errors"] for r in rows), sum(r["wall"] for r in rows),
+                        {k: sum(r["cpu"][k] for r in rows) for k in rows[0]["cpu"]}),
             "load": max(r["load"] for r in rows)}
 
 
@@ -220,6 +302,7 @@ def _zero_dynamics_direct() -> None:
 
 
 def baselines() -> dict[str, float]:
+    from gaitcore import CompassGait, Slope, from_drake, simulate
     from server.api.convert import dynamics_result
 
     model = CompassGait.goswami()
@@ -348,10 +431,9 @@ def measure(tree: Path, names: list[str], base: dict[str, float], with_abuse: bo
             if "plan" not in base:
                 base["plan"] = plan_baseline(directory)
         for name in names:
-            path, make, _ = SCENARIOS[name]
-            load(port, path, make, 4, 20)  # warm up
+            load(proc, port, name, 4, 20)  # warm up
             for clients in CLIENTS:
-                rows[name, clients] = load(port, path, make, clients, MAX_REQUESTS[name])
+                rows[name, clients] = load(proc, port, name, clients, MAX_REQUESTS[name])
         if with_abuse:
             abused = abuse(port)
     finally:
@@ -369,6 +451,7 @@ def arguments(argv: list[str] | None) -> argparse.Namespace:
     p.add_argument("--rounds", type=int, default=1,
                    help="with --baseline: alternate the two servers this many times")
     p.add_argument("--no-abuse", action="store_true", help="skip the abuse figures")
+    p.add_argument("--client", default=None, help=argparse.SUPPRESS)  # port,name,clients,total
     args = p.parse_args(argv)
     args.names = [n.strip() for n in args.only.split(",") if n.strip()]
     unknown = sorted(set(args.names) - set(SCENARIOS))
@@ -381,6 +464,10 @@ def arguments(argv: list[str] | None) -> argparse.Namespace:
 
 def main(argv: list[str] | None = None) -> None:
     args = arguments(argv)
+    if args.client is not None:  # the clients' process of one row (load)
+        port, name, clients, total = args.client.split(",")
+        print(json.dumps(client_load(int(port), name, int(clients), int(total))))
+        return
     base = baselines()
     trees = [("this", ROOT)]
     if args.baseline is not None:
@@ -415,6 +502,20 @@ def main(argv: list[str] | None = None) -> None:
                 this, ref = summary["this"], summary["baseline"]
                 print(f"{'':<31}{'ratio':>9}{clients:>8}{'':>18}{this['p50'] / ref['p50']:>9.2f}"
                       f"{this['p99'] / ref['p99']:>9.2f}{this['rate'] / ref['rate']:>9.2f}")
+    print("CPU time per request [ms] (user + system, over the whole row):")
+    print(f"{'endpoint':<31}{'server':>9}{'clients':>8}{'loop':>8}{'threads':>9}"
+          f"{'workers':>9}{'clients':>9}{'total':>8}")
+    for name in args.names:
+        for clients in CLIENTS:
+            for label, _ in trees:
+                r = pooled([rows[name, clients] for rows in runs[label]])
+                cpu = {k: v / r["n"] * 1e3 for k, v in r["cpu"].items()}
+                print(f"{SCENARIOS[name][2]:<31}{label:>9}{clients:>8}{cpu['loop']:>8.2f}"
+                      f"{cpu['threads']:>9.2f}{cpu['workers']:>9.2f}{cpu['clients']:>9.2f}"
+                      f"{sum(cpu.values()):>8.2f}")
+    print("loop: the server's main thread (HTTP, routing, validation, pipes to the workers); "
+          "threads: its other threads (the result store's writer, blocking reads); workers: "
+          "its worker processes; clients: the benchmark's client process.")
     print("direct ms: baseline, the same gaitcore call in this process (median; for "
           "zero-dynamics the whole task, JSON included).")
     if args.baseline is not None:

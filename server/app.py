@@ -12,6 +12,7 @@ limit.
 
 from __future__ import annotations
 
+import gc
 from collections.abc import AsyncIterator
 from contextlib import asynccontextmanager
 
@@ -105,6 +106,10 @@ def create_app(settings: Settings | None = None, *,
         services = Services.create(settings, viz)
         try:
             await services.start()
+            # What start-up made lives as long as the server: kept out of the collector's
+            # full passes, which would otherwise traverse it all (tens of ms on the event
+            # loop) every so many requests.
+            gc.freeze()
             app.state.services = services
             app.state.drain = services.drain
             yield

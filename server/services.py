@@ -163,7 +163,7 @@ class Services:
                 w.cancel()
 
 
-def _services(request: Request) -> Services:
+async def _services(request: Request) -> Services:  # async: no thread hop per request
     return request.app.state.services
 
 

@@ -28,6 +28,7 @@ from __future__ import annotations
 
 import asyncio
 import contextlib
+import gc
 import logging
 import multiprocessing as mp
 import os
@@ -100,6 +101,26 @@ class Prepared:
     inputs: tuple[Any, ...]
 
 
+@dataclass(frozen=True)
+class Keep:
+    """A task whose :class:`server.api.convert.Output` the worker stores itself: it writes
+    the result's files into the result store's ``directory``
+    (:func:`server.state.results.written`) and hands back a
+    :class:`server.state.results.Written` — the body, and the row the store's writer
+    commits — so that neither the arrays nor their writing pass through the server
+    process. ``args`` are the task's arguments (one :class:`Prepared`, or plain)."""
+
+    args: tuple[Any, ...]
+    directory: str
+    result_id: str
+    max_bytes: int
+
+    def store(self, output: Any) -> Any:
+        from server.state.results import written
+
+        return written(self.directory, self.result_id, output, self.max_bytes)
+
+
 def _arguments(args: tuple[Any, ...]) -> tuple[Any, ...]:
     if len(args) == 1 and isinstance(args[0], Prepared):
         return tuple(args[0].build(*args[0].inputs))
@@ -125,6 +146,12 @@ def _task(name: str, cancel: Callable[[], bool]) -> Callable[..., Any]:
 def _worker_main(conn: Connection, stop: Any) -> None:
     from pydantic import ValidationError
 
+    # The imported modules (and, after the warm-up, the compiled kernels) live as long as
+    # the process: frozen out of the collector's view, its full collections — which a
+    # walk's response, thousands of small lists, triggers — no longer traverse them
+    # (about 0.8 ms a 10-step walk, on average).
+    gc.freeze()
+
     # Ctrl-C or a SIGTERM to the process group stops the server, which stops us (SIGKILL,
     # after marking our job interrupted); if the server dies, our pipe closes and we exit.
     signal.signal(signal.SIGINT, signal.SIG_IGN)
@@ -138,8 +165,12 @@ def _worker_main(conn: Connection, stop: Any) -> None:
             name, args = conn.recv()
         except (EOFError, OSError):
             return
+        keep = args[0] if len(args) == 1 and isinstance(args[0], Keep) else None
         try:
-            result = _task(name, stop.is_set)(*_arguments(args), progress=progress)
+            result = _task(name, stop.is_set)(*_arguments(args if keep is None else keep.args),
+                                              progress=progress)
+            if keep is not None:
+                result = keep.store(result)
         except ValidationError as exc:
             conn.send(("error", f"ValidationError: {exc}"))
         except ValueError as exc:
@@ -148,6 +179,8 @@ def _worker_main(conn: Connection, stop: Any) -> None:
             conn.send(("error", f"{type(exc).__name__}: {exc}"))
         else:
             conn.send(("done", result))
+            if name == "warm_up":
+                gc.freeze()
 
 
 class _Frames:

@@ -20,6 +20,13 @@ nothing); a crash of the server process (``kill -9``) loses the results of the b
 being written and of those still queued — at most the few milliseconds of synchronous
 responses sent just before it.
 
+A synchronous walk's files are written by the worker process that computed it
+(:func:`written`, asked for by :class:`server.compute.workers.Keep`): the server receives
+a :class:`Written` — the body and its row, not the arrays — and its writer only commits
+the row, so neither the arrays nor the disk cost the event loop's process anything. A
+start removes the files of results whose row was never committed (a crash between the
+worker's write and the commit; :data:`ORPHAN_AGE`).
+
 A walk (a simulation, a plan execution, a limit cycle's periods) is shown from its
 samples: the result's own table, or the ``samples`` array beside it when the table is
 something else (a limit cycle's eigenvalues). :meth:`ResultStore.walk` reads those and
@@ -197,6 +204,74 @@ def _arrays(output: Output) -> dict[str, np.ndarray]:
     return arrays
 
 
+def _result_path(directory: Path, result_id: str, suffix: str) -> Path:
+    if not result_id.isalnum():  # ids are hex; never a path
+        raise KeyError(result_id)
+    return directory / f"{result_id}{suffix}"
+
+
+def _write_files(directory: Path, result_id: str, output: Output) -> None:
+    """The result's ``.npz`` and ``.json``, each written atomically (not fsynced:
+    :meth:`ResultStore.put`)."""
+    with files.atomic_writer(_result_path(directory, result_id, ".npz"), durable=False) as f:
+        np.savez(f, allow_pickle=False, **_arrays(output))
+    files.write_bytes(_result_path(directory, result_id, ".json"), output.json, durable=False)
+
+
+def _size(output: Output) -> int:
+    return len(output.json) + sum(a.nbytes for a in _arrays(output).values())
+
+
+@dataclass(frozen=True, eq=False)
+class Written(Output):
+    """An :class:`Output` whose files a worker process has already written into the
+    store's directory (:func:`written`): it carries the body and what the result's row
+    holds, not the arrays (``table`` is empty, ``walk`` None), so that the event loop
+    only forwards the body and the store's writer only commits the row.
+    ``kept`` is False when the result was larger than the store's budget, or could not
+    be written: no files, and it is not stored."""
+
+    walk_row: dict[str, Any] | None = None
+    size: int = 0
+    kept: bool = True
+
+    @property
+    def nbytes(self) -> int:
+        return self.size
+
+
+def written(directory: str | Path, result_id: str, output: Output, max_bytes: int) -> Written:
+    """Write ``output``'s files into a store's ``directory`` (in a worker process; the
+    store's :meth:`ResultStore.put_behind` then commits its row) and return the
+    :class:`Written` the server keeps. A start after a crash between the two removes
+    the files whose row was never committed (:class:`ResultStore`)."""
+    size = _size(output)
+    kept = size <= max_bytes
+    if kept:
+        try:
+            _write_files(Path(directory), result_id, output)
+        except OSError:  # as a failed write behind the response: logged, the body still sent
+            log.exception("could not store result %s", result_id)
+            kept = False
+    return Written(
+        output.kind,
+        output.json,
+        tuple(output.columns),
+        np.empty((0, len(output.columns))),
+        _plain(output.summary),
+        None,
+        walk_row=_walk_row(output.walk),
+        size=size,
+        kept=kept,
+    )
+
+
+#: A start removes a result's files without a row only when they are older than this
+#: [s]: younger ones may be a live server's, written by its worker an instant before
+#: their row.
+ORPHAN_AGE = 60.0
+
+
 class ResultStore:
     """Results in the database and the data directory, bounded by ``max_bytes`` in total,
     written by one thread of its own (module docstring); :meth:`close` stops it.
@@ -209,6 +284,7 @@ class ResultStore:
         self.engine, self.directory, self.max_bytes = engine, directory, max_bytes
         directory.mkdir(parents=True, exist_ok=True)
         files.sweep(directory)
+        self._sweep_orphans()
         self._lock = threading.Lock()
         self._queue: deque[_Write] = deque()
         #: Results queued or being written, by id: what readers wait for.
@@ -221,9 +297,31 @@ class ResultStore:
         self._writer.start()
 
     def _path(self, result_id: str, suffix: str) -> Path:
-        if not result_id.isalnum():  # ids are hex; never a path
-            raise KeyError(result_id)
-        return self.directory / f"{result_id}{suffix}"
+        return _result_path(self.directory, result_id, suffix)
+
+    def _sweep_orphans(self) -> int:
+        """Remove the files of results whose row was never committed (a crash between a
+        worker's write and the commit); the number of results removed."""
+        now = time.time()
+        ids: dict[str, list[Path]] = {}
+        for path in self.directory.iterdir():
+            if path.suffix in SUFFIXES and path.stem.isalnum():
+                ids.setdefault(path.stem, []).append(path)
+        if not ids:
+            return 0
+        with self.engine.connect() as conn:
+            known = set(conn.execute(select(results.c.id)).scalars())
+        removed = 0
+        for rid, paths in ids.items():
+            if rid in known:
+                continue
+            with contextlib.suppress(OSError):
+                if now - max(p.stat().st_mtime for p in paths) < ORPHAN_AGE:
+                    continue
+                for p in paths:
+                    p.unlink(missing_ok=True)
+                removed += 1
+        return removed
 
     def put(self, result_id: str, output: Output, owner: str | None = None) -> bool:
         """Store ``output`` and wait until it is kept; False if it is too large to keep.
@@ -251,7 +349,12 @@ class ResultStore:
 
     def _submit(self, result_id: str, output: Output, owner: str | None) -> _Write | None:
         self._path(result_id, ".json")  # refuses an id that is not one
-        size = len(output.json) + sum(a.nbytes for a in _arrays(output).values())
+        if isinstance(output, Written):  # its files are written: only its row is left
+            if not output.kept:
+                return None
+            size = output.size
+        else:
+            size = _size(output)
         if size > self.max_bytes:
             return None
         write = _Write(result_id, output, owner, size)
@@ -289,10 +392,11 @@ class ResultStore:
         rows = []
         for w in batch:
             out = w.output
-            arrays = _arrays(out)
-            with files.atomic_writer(self._path(w.result_id, ".npz"), durable=False) as f:
-                np.savez(f, allow_pickle=False, **arrays)
-            files.write_bytes(self._path(w.result_id, ".json"), out.json, durable=False)
+            if isinstance(out, Written):
+                walk = out.walk_row
+            else:
+                _write_files(self.directory, w.result_id, out)
+                walk = _walk_row(out.walk)
             rows.append(
                 {
                     "id": w.result_id,
@@ -303,7 +407,7 @@ class ResultStore:
                     "nbytes": w.nbytes,
                     "columns": list(out.columns),
                     "summary": _plain(out.summary),
-                    "walk": _walk_row(out.walk),
+                    "walk": walk,
                 }
             )
         latest = list({row["id"]: row for row in rows}.values())  # an id twice: the last

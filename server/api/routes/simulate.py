@@ -8,7 +8,7 @@ from fastapi import APIRouter, Body, Query, Response
 
 from server.api.errors import core_input, error_responses
 from server.api.schemas.simulate import SimulateRequest, SimulateResult
-from server.compute.workers import Prepared
+from server.compute.workers import Keep, Prepared
 from server.services import ServicesDep
 from server.state.results import new_id
 from server.viz.service import SESSION_PATTERN
@@ -65,8 +65,12 @@ async def simulate(body: Annotated[SimulateRequest, Body(openapi_examples=EXAMPL
                        "the walk there (as POST /api/viz/show would)")] = None) -> Response:
     # The model and the start are made in the worker (its ValueError is the same 422).
     result_id = new_id()
-    out = await services.run("simulate", Prepared(SimulateRequest.task_args, (body, result_id)),
-                             result_id=result_id)
-    if show is not None:
+    task = Prepared(SimulateRequest.task_args, (body, result_id))
+    if show is None:  # the worker writes the result's files; the response is its body
+        store = services.store
+        out = await services.run("simulate", Keep((task,), str(store.directory), result_id,
+                                                  store.max_bytes), result_id=result_id)
+    else:  # the 3D view plays the walk from its arrays, in memory
+        out = await services.run("simulate", task, result_id=result_id)
         await show_output(services.viz, out, show)
     return Response(out.json, media_type="application/json")
