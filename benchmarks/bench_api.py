@@ -2,10 +2,14 @@
 
 Starts ``gait-explorer serve`` on a free loopback port, then for each endpoint and each
 number of concurrent clients (1 and 16; each client a thread with a keep-alive
-connection) sends a bounded number of requests (or stops after a time bound), and
-prints p50/p99 latency, throughput and errors. Requests vary the start slightly so that
-no two are the same. A baseline measured in the same run, the direct gaitcore call
-(model + conversion for dynamics, ``simulate`` for the walk), shows the HTTP overhead.
+connection, all of them in a process of their own that parses no more of HTTP than these
+responses need, so that the clients take little of the cores the server shares) sends a
+bounded number of requests (or stops after a time bound), and prints p50/p99 latency,
+throughput and errors, and the CPU time per request of the server's event loop, its
+other threads, its worker processes and the clients (from ``/proc``: where the cost is).
+Requests vary the start slightly so that no two are the same. A baseline measured in the
+same run, the direct gaitcore call (model + conversion for dynamics, ``simulate`` for the
+walk), shows the HTTP overhead.
 
 The zero-dynamics row is the gait designer's request (sent on every drag): a quintic
 perturbed per request, 501 grid points, torque/force/friction limits, 8 step times and

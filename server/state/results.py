@@ -310,7 +310,7 @@ class ResultStore:
         if not ids:
             return 0
         with self.engine.connect() as conn:
-            known = set(conn.execute(select(results.c.id)).scalars())
+            known: set[str] = set(conn.execute(select(results.c.id)).scalars())
         removed = 0
         for rid, paths in ids.items():
             if rid in known:
