@@ -302,6 +302,8 @@ class WorkerPool:
         self._idle: asyncio.Queue[_Worker] = asyncio.Queue()
         self._all: set[_Worker] = set()
         self._tasks: set[asyncio.Task[None]] = set()
+        #: Replacement workers being started (:meth:`close` waits for them).
+        self._starting: set[asyncio.Future[_Worker]] = set()
         self.waiting = 0
         self.busy = 0
         #: Exponentially weighted mean of recent task durations [s] (warm-up excluded).
@@ -410,8 +412,13 @@ class WorkerPool:
     async def _replace(self, worker: _Worker) -> None:
         self._all.discard(worker)
         await asyncio.to_thread(worker.kill)
+        # Shielded: a close() meanwhile waits for this worker and stops it. Dropped half-
+        # started, its process would look for the stop event the server had just removed.
+        starting = asyncio.ensure_future(asyncio.to_thread(_Worker))
+        self._starting.add(starting)
+        starting.add_done_callback(self._starting.discard)
         try:
-            fresh = await asyncio.to_thread(_Worker)
+            fresh = await asyncio.shield(starting)
         except Exception:  # pragma: no cover - the pool shrinks rather than crash
             log.exception("%s: could not start a replacement worker", self.name)
             return
@@ -421,6 +428,8 @@ class WorkerPool:
     async def close(self) -> None:
         for task in list(self._tasks):
             task.cancel()
+        started = await asyncio.gather(*self._starting, return_exceptions=True)
+        self._all.update(w for w in started if isinstance(w, _Worker))
         workers, self._all = list(self._all), set()
         await asyncio.gather(*(asyncio.to_thread(w.kill) for w in workers),
                              return_exceptions=True)
