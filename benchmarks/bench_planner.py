@@ -11,7 +11,8 @@ block.
 ``viable`` counts the courses on which a plan exists at all for that library: the
 terrain-aware backward recursion (:mod:`gaitcore.planning.viability`) is exact, so a course it
 rejects has no plan in the library, and no planner can do better. Its time ("map") is
-spent once per terrain and goal, with the compiled kernels, against the numpy path
+spent once per terrain and goal, with the compiled kernels (wall time, and its CPU time:
+the machine may be shared), against the numpy path
 (``compiled=False``, the same map) timed on the same courses in the same run;
 ``best_first_viability`` is timed with the map built (first plan, time limit 10 s) and
 reused (a replan, 1 s).
@@ -107,19 +108,21 @@ def planner_table(n_courses: int, only: str | None) -> None:
         for cname, (change, band, goals) in COURSES.items():
             terrains = [course(s, change, band) for s in range(n_courses)]
             for gname, goal in goals:
-                maps, slow, viable = [], [], 0
+                maps, cpu, slow, viable = [], [], [], 0
                 for t in terrains:
                     target = _target(start, goal, lib)
                     t0 = time.perf_counter()
                     viability_map(lib, t, start.x, target, compiled=False)
                     slow.append(time.perf_counter() - t0)
-                    t0 = time.perf_counter()
+                    t0, c0 = time.perf_counter(), time.process_time()
                     vmap = viability_map(lib, t, start.x, target)
                     maps.append(time.perf_counter() - t0)
+                    cpu.append(time.process_time() - c0)
                     viable += bool(vmap.contains(start.x, start.configuration, start.z))
                 print(f"{name:40s} {cname:8s} {gname:9s} {'(viable: a plan exists)':28s} "
                       f"{viable:4d}/{n_courses:<3d} {np.median(maps) * 1e3:8.1f} "
-                      f"{np.percentile(maps, 95) * 1e3:8.1f} {'map':>7s}  (numpy map: "
+                      f"{np.percentile(maps, 95) * 1e3:8.1f} {'map':>7s}  (CPU p50 "
+                      f"{np.median(cpu) * 1e3:.1f} ms; numpy map: "
                       f"p50 {np.median(slow) * 1e3:.1f} ms, "
                       f"{np.median(slow) / np.median(maps):.1f}× slower)", flush=True)
                 for p in PLANNERS:

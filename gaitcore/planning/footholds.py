@@ -115,7 +115,8 @@ class Footholds:
                                          [breaks[-1] + 1.0]])
             else:
                 probes = np.zeros(1)
-            tops = np.array([self._riser_top(float(e)) for e in self.steps])
+            tops = np.maximum(np.asarray(t.contact_height(self.steps - 1e-9), dtype=float),
+                              np.asarray(t.contact_height(self.steps + 1e-9), dtype=float))
             self._steps_fn = (breaks, np.asarray(t.contact_height(breaks), dtype=float),
                               np.asarray(t.contact_height(probes), dtype=float), tops)
         return self._steps_fn

@@ -8,6 +8,10 @@ so the estimate follows the machine it runs on.
 
 - library builds: a primitive costs a fixed part plus a part per zero-dynamics grid
   point, about 1.1 ms + 1.1 µs × grid; the unit is a primitive × (grid + 1000) point.
+- a general walker's library (RABBIT, links, a URDF): first one optimal flat gait per
+  step length, about 23 s of CPU each for RABBIT (an SLSQP search over the hybrid zero
+  dynamics), then the primitives, about 10 ms each at grids of 201–401; the unit is a
+  primitive × (grid + 1000) point, and a gait counts :data:`GAIT_UNITS` of them.
 - shape sweeps: the unit is one shape (one periodic primitive, about 4.7 ms).
 """
 
@@ -15,11 +19,15 @@ from __future__ import annotations
 
 import threading
 from dataclasses import dataclass, field
+from typing import Any
 
+from gaitcore import GaitLibrarySpec
 from server.api.errors import InputError
 
 #: A primitive's fixed cost in grid points (1.1 ms / 1.1 µs).
 PRIMITIVE_OVERHEAD = 1000
+#: An optimal flat gait of a general walker, in its library's units (23 s / 7 µs).
+GAIT_UNITS = 3_300_000
 #: Weight of the newest finished job in a learnt rate.
 LEARNING = 0.3
 
@@ -40,11 +48,28 @@ class WorkRate:
             self.seconds_per_unit += LEARNING * (seconds / units - self.seconds_per_unit)
 
 
-RATES = {"library": WorkRate(2.2e-6), "shape_sweep": WorkRate(9.5e-3)}
+RATES = {"library": WorkRate(2.2e-6), "walker_library": WorkRate(1.4e-5),
+         "shape_sweep": WorkRate(9.5e-3)}
 
 
 def library_units(primitives: int, grid: int) -> int:
     return primitives * (grid + PRIMITIVE_OVERHEAD)
+
+
+def walker_library_units(gaits: int, primitives: int, grid: int) -> int:
+    """A general walker's library: ``gaits`` optimal gaits, then ``primitives``."""
+    return gaits * GAIT_UNITS + library_units(primitives, grid)
+
+
+def library_job(spec: Any) -> tuple[str, int, str]:
+    """The rate's name, the units and a description of a library build from ``spec``
+    (a compass gait's ``LibrarySpec`` or any walker's ``GaitLibrarySpec``)."""
+    n = len(spec.configurations) ** 2 * len(spec.shapes)
+    if isinstance(spec, GaitLibrarySpec):
+        gaits = len(spec.step_lengths)
+        return ("walker_library", walker_library_units(gaits, n, spec.grid),
+                f"{gaits} optimal gaits, then {n} primitives on a grid of {spec.grid}")
+    return "library", library_units(n, spec.grid), f"{n} primitives on a grid of {spec.grid}"
 
 
 def require_fits(kind: str, units: float, time_limit: float, shrink: str,

@@ -31,7 +31,7 @@ from sqlalchemy.engine import Engine
 
 from gaitcore import CompassGait, GaitLibrarySpec, LibrarySpec
 from server.api.schemas.library import library_walker
-from server.compute.estimates import RATES, library_units
+from server.compute.estimates import RATES, library_job
 from server.compute.workers import WorkerPool
 from server.settings import Settings
 from server.state import files
@@ -169,9 +169,9 @@ class LibraryRegistry:
         header, spec = args[3], args[1]
         self.add(header["id"], header["name"], out.summary["library"], header["created_at"],
                  job.owner)
-        if job.started_at is not None and isinstance(spec, LibrarySpec):
-            n = len(spec.configurations) ** 2 * len(spec.shapes)
-            RATES["library"].learn(library_units(n, spec.grid), time.time() - job.started_at)
+        if job.started_at is not None:
+            kind, units, _ = library_job(spec)
+            RATES[kind].learn(units, time.time() - job.started_at)
 
     def close(self) -> None:
         """Nothing to remove: every file lives in the data directory."""

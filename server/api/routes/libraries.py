@@ -20,8 +20,8 @@ from server.api.schemas.library import (
     LibraryInfo,
     LibraryRequest,
 )
-from server.api.schemas.walker import build_walker
-from server.compute.estimates import library_units, require_fits
+from server.api.schemas.walker import WalkerSpec
+from server.compute.estimates import library_job, require_fits
 from server.services import Services, ServicesDep
 from server.state.libraries import LibraryEntry, describe
 from server.state.results import new_id
@@ -79,6 +79,16 @@ async def get_library(library_id: str, services: ServicesDep,
     return Response(body, media_type="application/json")
 
 
+async def walker_of(services: Services, spec: WalkerSpec) -> Walker:
+    """The walker of a spec, built in a worker (a URDF document is parsed there, never in
+    the event loop); what gaitcore rejects is a 422 at ``model`` naming the element."""
+    try:
+        walker: Walker = await services.compute("build_walker", spec)
+    except InputError as exc:
+        raise InputError(exc.message, ("body", "model")) from exc
+    return walker
+
+
 def _check_reach(model: CompassGait, spec: LibrarySpec) -> None:
     for i, (length, height) in enumerate(spec.configurations):
         if math.hypot(length, height) >= 2 * model.leg_length:
@@ -87,7 +97,8 @@ def _check_reach(model: CompassGait, spec: LibrarySpec) -> None:
 
 
 @router.post("", response_model=JobInfo, status_code=202,
-             responses=error_responses(413, 422, 429), summary="Build a library (a job)",
+             responses=error_responses(413, 422, 429, 503),
+             summary="Build a library (a job)",
              description="A library for any walker: for a compass gait (a compass preset or "
                          "compass parameters) gaitcore.build_library from `spec` (a "
                          "LibrarySpec: at most 64 configurations, 8 shapes, grid 51–2001), "
@@ -98,7 +109,10 @@ def _check_reach(model: CompassGait, spec: LibrarySpec) -> None:
                          "When it succeeds the library is listed by GET /api/libraries "
                          "with its walker, under the id of the job's stored result (its "
                          "LibraryInfo, GET /api/results/{result_id}.json). The server "
-                         "keeps a bounded number of built libraries, oldest removed first.")
+                         "keeps a bounded number of built libraries, oldest removed first. "
+                         "A build whose estimated time exceeds its time limit is refused "
+                         "(422 at `spec` or `walker_spec`) with the estimate and what to "
+                         "shrink; a walker (a URDF document) is built in a worker first.")
 async def build(body: Annotated[LibraryRequest, Body(openapi_examples=EXAMPLES)],
                 services: ServicesDep) -> JobInfo:
     limit = job_time_limit(services, body.time_limit)
@@ -109,15 +123,10 @@ async def build(body: Annotated[LibraryRequest, Body(openapi_examples=EXAMPLES)]
         with core_input(("body", "spec")):
             spec = body.compass_spec()
             _check_reach(compass, spec)
-        n = len(spec.configurations) ** 2 * len(spec.shapes)
-        require_fits("library", library_units(n, spec.grid), limit,
-                     f"{n} primitives on a grid of {spec.grid}; use fewer configurations or "
-                     "shapes, a coarser grid, or a longer time_limit (GET /api/jobs/limits)",
-                     ("body", "spec"))
         model = compass
+        field, shrink = "spec", "use fewer configurations or shapes, a coarser grid"
     else:
-        with core_input(("body", "model")):
-            walker = build_walker(body.model)
+        walker = await walker_of(services, body.model)
         if walker.mirror is None:
             raise InputError(f"walker {walker.name!r} has no mirror data: a foot strike "
                              "cannot relabel it, so it cannot walk a library's steps",
@@ -125,6 +134,11 @@ async def build(body: Annotated[LibraryRequest, Body(openapi_examples=EXAMPLES)]
         with core_input(("body", "walker_spec")):
             spec = body.general_spec()
         model = walker
+        field, shrink = "walker_spec", ("use fewer step lengths (one optimal gait each), "
+                                        "height changes or shapes, a coarser grid")
+    kind, units, what = library_job(spec)
+    require_fits(kind, units, limit, f"{what}; {shrink}, or a longer time_limit "
+                 "(GET /api/jobs/limits)", ("body", field))
     library_id = new_id()
     preset = body.model if isinstance(body.model, str) else (
         None if isinstance(model, CompassGait) else model.name)
