@@ -112,9 +112,17 @@ def best_and_median(fn, repeats: int, clock=time.perf_counter) -> tuple[float, f
     return min(times), float(np.median(times))
 
 
-def cpu_median(fn, repeats: int) -> float:
-    """Median CPU seconds of ``fn()`` in this process (see :func:`best_and_median`)."""
-    return best_and_median(fn, repeats, time.process_time)[1]
+def cpu_median(fn, repeats: int, warmup: bool = True) -> float:
+    """Median CPU seconds of ``fn()`` in this process (see :func:`best_and_median`),
+    after one warm-up run unless ``warmup`` is False."""
+    if warmup:
+        return best_and_median(fn, repeats, time.process_time)[1]
+    times = []
+    for _ in range(repeats):
+        t0 = time.process_time()
+        fn()
+        times.append(time.process_time() - t0)
+    return float(np.median(times))
 
 
 def method_budget() -> tuple[int, int, float]:
@@ -216,11 +224,11 @@ def rabbit_rows(reps: int) -> None:
 
     rows = []
     for name, fn, steps in (("joint PD", pd, PD_STEPS), ("HZD gait 0.75 m/s", hzd, HZD_STEPS)):
-        fn("compiled")
-        c = median_seconds(lambda fn=fn: fn("compiled"), repeats=reps)
-        sp = median_seconds(lambda fn=fn: fn("scipy"), repeats=3, warmup=0)
+        c = cpu_median(lambda fn=fn: fn("compiled"), reps)
+        sp = cpu_median(lambda fn=fn: fn("scipy"), 3, warmup=False)
         rows.append((name, c, sp, steps))
-    print("\n2b. Five-link RABBIT, rtol 1e-10, impacts only (baseline: scipy engine)")
+    print("\n2b. Five-link RABBIT, rtol 1e-10, impacts only (baseline: scipy engine; median "
+          "CPU seconds)")
     print(f"{'case':30s} {'compiled [s]':>13s} {'steps/s':>9s} {'scipy [s]':>10s} "
           f"{'steps/s':>9s} {'ratio':>7s}")
     for name, c, sp, steps in rows:
@@ -340,19 +348,23 @@ def basin_rows(side: int) -> None:
     cores = numba.config.NUMBA_NUM_THREADS
     one = simulate_batch(MODEL, q, dq, terrain=SLOPE, steps=20, threads=1)
     n_steps = int(one.steps_taken.sum())
-    t_one = median_seconds(lambda: simulate_batch(MODEL, q, dq, terrain=SLOPE, steps=20,
-                                                  threads=1), repeats=3, warmup=0)
+    t_one = cpu_median(lambda: simulate_batch(MODEL, q, dq, terrain=SLOPE, steps=20,
+                                              threads=1), 3, warmup=False)
+    # CPU seconds add up over threads: the parallel run is timed on the wall clock.
     t_all = median_seconds(lambda: simulate_batch(MODEL, q, dq, terrain=SLOPE, steps=20),
                            repeats=3, warmup=0)
     old = old_batch()
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), time.process_time()
     rk4 = old.simulate_batch(MODEL, q, dq, terrain=SLOPE, steps=20)
-    t_old = time.perf_counter() - t0
+    t_old, c_old = time.perf_counter() - t0, time.process_time() - c0
     same = float(np.mean(rk4.status == one.status))
     table(f"3. Basin: {side * side} initial conditions × 20 steps = {n_steps} walking steps "
-          f"(baseline: the old RK4 batch, dt = {old.DT_PASSIVE * 1e3:g} ms, one run)",
+          f"(baseline: the old RK4 batch, dt = {old.DT_PASSIVE * 1e3:g} ms, one run; 1 core: "
+          "CPU seconds against the old batch's CPU seconds)",
           [("simulate_batch, compiled, 1 core (rtol 1e-10)", t_one, n_steps),
-           (f"simulate_batch, compiled, {cores} cores (rtol 1e-10)", t_all, n_steps),
+           ("old RK4 batch (numpy, vectorised)", c_old, int(rk4.steps_taken.sum()))], c_old)
+    table(f"   {cores} cores: wall seconds against the old batch's wall seconds",
+          [(f"simulate_batch, compiled, {cores} cores (rtol 1e-10)", t_all, n_steps),
            ("old RK4 batch (numpy, vectorised)", t_old, int(rk4.steps_taken.sum()))], t_old)
     print(f"   statuses equal to the old batch's on {same:.2%} of the grid")
 
@@ -381,6 +393,7 @@ def main() -> None:
     best, compiled = best_and_median(lambda: passive("compiled"), 3 * reps)
     compiled_cpu = cpu_median(lambda: passive("compiled"), 3 * reps)
     scipy_s = median_seconds(lambda: passive("scipy"), repeats=3)
+    scipy_cpu = cpu_median(lambda: passive("scipy"), 3, warmup=False)
     drake, drake_cpu, note = drake_seconds(args.drake_python, reps)
     table(f"1. Passive Goswami walk, {STEPS} steps, rtol 1e-10, impacts only "
           "(baseline: scipy engine)",
@@ -392,6 +405,10 @@ def main() -> None:
              f"(best compiled run {best:.4f} s: {drake / best:.0f}x; median CPU seconds "
              f"{compiled_cpu:.4f} vs {drake_cpu:.4f}: {drake_cpu / compiled_cpu:.0f}x)")
           + f" — {note}")
+    print(f"   median CPU seconds: compiled {compiled_cpu:.4f}, scipy {scipy_cpu:.4f} "
+          f"({scipy_cpu / compiled_cpu:.0f}x)"
+          + ("" if drake_cpu is None else f", Drake {drake_cpu:.4f} "
+             f"({drake_cpu / compiled_cpu:.1f}x)"))
     n_rk, n_f, per_f = method_budget()
     print(f"   the method: {n_rk} DOP853 steps and {n_f} right-hand sides per walking step "
           f"(rtol 1e-10); the compiled field takes {per_f * 1e9:.0f} ns, so integration "
@@ -400,9 +417,10 @@ def main() -> None:
 
     gait = hzd_gait("flat")
     q0, dq0 = gait.initial_state()
-    vc = median_seconds(lambda: vhc("compiled", gait, q0, dq0), repeats=reps)
-    vs = median_seconds(lambda: vhc("scipy", gait, q0, dq0), repeats=3)
-    table(f"2. VHC-controlled HZD gait 'flat', {STEPS} steps (baseline: scipy engine)",
+    vc = cpu_median(lambda: vhc("compiled", gait, q0, dq0), reps)
+    vs = cpu_median(lambda: vhc("scipy", gait, q0, dq0), 3)
+    table(f"2. VHC-controlled HZD gait 'flat', {STEPS} steps (baseline: scipy engine; median "
+          "CPU seconds)",
           [("simulate, compiled engine", vc, STEPS), ("simulate, scipy engine", vs, STEPS)], vs)
     print(f"   compiled vs scipy: {vs / vc:.0f}x")
     if args.against:

@@ -17,8 +17,8 @@ from numba.core import config
 from numba.core.caching import UserProvidedCacheLocator
 
 #: The modules whose compiled functions call one another.
-MODULES = ("batch", "compass_kernel", "controllers", "events_kernel", "integrator", "kernel",
-           "terrain_kernel", "walker_kernel")
+MODULES = ("batch", "clearance_bound", "compass_kernel", "controllers", "events_kernel",
+           "integrator", "kernel", "terrain_kernel", "walker_kernel")
 #: Kernels of other packages compiled into these (their edits drop these caches too).
 CALLED = ("../model/kernels.py", "../vhc/hzd_kernel.py")
 _STAMP = "gaitcore-kernels.sha256"

@@ -130,30 +130,14 @@ def simulate_compiled(model: CompassGait | Walker, q0: np.ndarray, dq0: np.ndarr
                       on_step=None):
     """A :class:`~gaitcore.hybrid.simulate.Simulation` from the compiled kernel."""
     from gaitcore.hybrid import simulate as sim
-    from gaitcore.hybrid.simulate import Simulation, StepRecord, WalkStatus
+    from gaitcore.hybrid.simulate import Simulation, WalkStatus
 
     stepped = on_step is not None
     code, t, x, foot_final, rec, smp = run(model, q0, dq0, terrain, controller, steps,
                                            t_max, foot, rule, rtol, atol, sample_dt, on_step)
     status = WalkStatus(_STATUS_ORDER[code])
     n, m = q0.size, n_motors(model)
-    records: list[StepRecord] = []
-    done = rec[~np.isnan(rec[:, 0])]
-    pre, post = done[:, 5:5 + 2 * n], done[:, 5 + 2 * n:5 + 4 * n]
-    if done.size:
-        lost = (model.kinetic_energy(pre[:, :n], pre[:, n:])
-                - model.kinetic_energy(post[:, :n], post[:, n:]))
-    # ``done`` is this call's own array (a boolean index copies), so the records hold
-    # views of its disjoint slices, as good as copies and 700 fewer of them in 100 steps.
-    for k, r in enumerate(done):
-        records.append(StepRecord(
-            index=k, t_start=records[-1].t_impact if records else 0.0, t_impact=float(r[0]),
-            stance_foot=r[1:3], foothold=r[3:5],
-            q_start=records[-1].q_post if records else q0,
-            dq_start=records[-1].dq_post if records else dq0,
-            q_pre=pre[k, :n], dq_pre=pre[k, n:], q_post=post[k, :n],
-            dq_post=post[k, n:], impulse=r[5 + 4 * n:7 + 4 * n],
-            energy_lost=float(lost[k])))
+    records = _records(model, rec, n, q0, dq0)
     k_last = len(records) if status is not WalkStatus.INVALID_IMPACT else len(records) - 1
     if code == kernel.LIFTED_OFF:
         message = sim.lift_message(k_last)
@@ -173,6 +157,31 @@ def simulate_compiled(model: CompassGait | Walker, q0: np.ndarray, dq0: np.ndarr
                       stance_foot_final=foot_final, t_final=float(t), torques=u,
                       ground_reaction=ground_reactions(model, qs, dqs, u),
                       outputs=outputs_of(controller, qs, dqs, step))
+
+
+def _records(model: CompassGait | Walker, rec: np.ndarray, n: int, q0: np.ndarray,
+             dq0: np.ndarray) -> list:
+    """The :class:`StepRecord` of every completed row of the kernel's records.
+
+    The rows are this call's own array (a boolean index copies), so the records hold views
+    of its disjoint slices, as good as copies; each column's views are made in one go
+    (``list`` of a 2-D array) and the records built positionally, a few microseconds a
+    step less than slicing row by row."""
+    from gaitcore.hybrid.simulate import StepRecord
+
+    done = rec[~np.isnan(rec[:, 0])]
+    if not done.size:
+        return []
+    pre, post = done[:, 5:5 + 2 * n], done[:, 5 + 2 * n:5 + 4 * n]
+    lost = (model.kinetic_energy(pre[:, :n], pre[:, n:])
+            - model.kinetic_energy(post[:, :n], post[:, n:]))
+    t = done[:, 0].tolist()
+    feet, holds, q_pre, dq_pre, q_post, dq_post, impulse = map(list, (
+        done[:, 1:3], done[:, 3:5], pre[:, :n], pre[:, n:], post[:, :n], post[:, n:],
+        done[:, 5 + 4 * n:7 + 4 * n]))
+    return list(map(StepRecord, range(len(t)), [0.0, *t[:-1]], t, feet, holds,
+                    [q0, *q_post[:-1]], [dq0, *dq_post[:-1]], q_pre, dq_pre, q_post,
+                    dq_post, impulse, lost.tolist()))
 
 
 def _message(model, terrain, rule, status, inside, k, t, x, foot, t_max, steps, records) -> str:

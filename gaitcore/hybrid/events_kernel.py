@@ -30,8 +30,9 @@ N_EVENTS = 5
 #: Event slot of the guard's rate (its rising zeros); and two parts of the guard, its
 #: distance behind the guard line and the clearance's rate (codes for :func:`event`).
 RATE, BEHIND, CLEARANCE_RATE, CLEARANCE = 5, 6, 7, 8
-#: Slots :func:`all_events` fills: the events, the guard's rate and the distance behind.
-N_SLOTS = 7
+#: Slots :func:`all_events` fills: the events, the guard's rate, the distance behind, the
+#: clearance's rate and the clearance.
+N_SLOTS = 9
 #: Scuff tolerance as a fraction of the leg: the landing check's (``tripped`` beyond it).
 SCUFF_TOL = 1e-7
 
@@ -184,18 +185,20 @@ def brent(mp, cf, row: int, tr, rule, which: int, fx0: float, fy0: float, F, y_o
 
 @njit(cache=True, inline="always", error_model="numpy")
 def all_events(mp, cf, row: int, tr, rule, fx0: float, fy0: float, x, out) -> None:
-    """Every event, the guard's rate in slot RATE and the distance behind the guard line
-    in slot BEHIND, at state ``x`` (:data:`N_SLOTS` numbers, each as :func:`event`
-    computes it). Inlined into the integration loop, with the swing foot's position and
-    velocity computed once for the four that read them: it runs after every step."""
+    """Every event, the guard's rate in slot RATE, the distance behind the guard line in
+    slot BEHIND and the clearance and its rate in slots CLEARANCE and CLEARANCE_RATE, at
+    state ``x`` (:data:`N_SLOTS` numbers, each as :func:`event` computes it). Inlined
+    into the integration loop, with the swing foot's position and velocity computed once
+    for the six that read them: it runs after every step."""
     fx, fy, vx, vy = swing_foot(mp, fx0, fy0, x)
     clearance = fy - contact_height(tr, fx)
+    rate = vy - slope(tr, fx) * vx
     behind = fx0 + rule[0] - fx
     if clearance >= behind:
-        out[GUARD], out[RATE] = clearance, vy - slope(tr, fx) * vx
+        out[GUARD], out[RATE] = clearance, rate
     else:
         out[GUARD], out[RATE] = behind, -vx
-    out[BEHIND] = behind
+    out[BEHIND], out[CLEARANCE], out[CLEARANCE_RATE] = behind, clearance, rate
     hx, hy = hip(mp, fx0, fy0, x)
     out[FALL] = min(hy - height(tr, hx), hy - fy0) - rule[1]
     out[BACKWARDS] = x[x.size // 2]

@@ -7,7 +7,8 @@ the same order, the same chunks of :data:`CHUNK` seconds, the same display grid.
 zeros are found by Brent's method on the 7th-order interpolant to ``4 ε``; a foot strike
 hidden inside one integrator step is caught wherever the guard comes within reach of zero
 ahead of the guard line: the clearance's minimum there is found on the interpolant
-(``_ahead_minimum``).
+(``_ahead_minimum``), unless a bound of the clearance's curvature proves it positive on
+the whole step (:mod:`gaitcore.hybrid.clearance_bound`).
 
 ``P = (walker, controller, terrain, rule)``: the walker's constants
 (:func:`~gaitcore.hybrid.compass_kernel.compass_params`), the controller's arrays
@@ -24,6 +25,7 @@ import numpy as np
 from numba import njit
 
 from gaitcore.hybrid.cache import refresh
+from gaitcore.hybrid.clearance_bound import clear_of_ground
 from gaitcore.hybrid.compass_kernel import LEG
 from gaitcore.hybrid.controllers import constraint_index, torques
 from gaitcore.hybrid.events_kernel import (
@@ -210,11 +212,15 @@ def swing(P, row: int, k: int, t: float, x, t_max: float, fx0: float, fy0: float
                 if not have_dense:
                     dense(mp, cf, row, t, y, y_new, h, K, F, work)
                     have_dense = True
-                t_neg = _ahead_minimum(mp, cf, row, tr, rule, fx0, fy0, F, y, t, h,
-                                       min(t_hit, t_new), xs)
-                if t_neg < t_hit:
-                    t_hit = brent(mp, cf, row, tr, rule, GUARD, fx0, fy0, F, y, t, h, t, t_neg)
-                    which = GUARD
+                if not clear_of_ground(mp, tr, F, h, fx0, fy0, g_old[CLEARANCE],
+                                       g_old[CLEARANCE_RATE], g_new[CLEARANCE],
+                                       g_new[CLEARANCE_RATE]):
+                    t_neg = _ahead_minimum(mp, cf, row, tr, rule, fx0, fy0, F, y, t, h,
+                                           min(t_hit, t_new), xs)
+                    if t_neg < t_hit:
+                        t_hit = brent(mp, cf, row, tr, rule, GUARD, fx0, fy0, F, y, t, h, t,
+                                      t_neg)
+                        which = GUARD
             if dt > 0.0:
                 t_last = min(t_hit, t_new)
                 while True:
