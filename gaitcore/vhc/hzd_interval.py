@@ -16,6 +16,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from gaitcore.vhc.hzd import HybridZeroDynamics
+from gaitcore.vhc.zero_dynamics import band_of_rows
 
 
 @dataclass(frozen=True)
@@ -133,16 +134,8 @@ def hzd_feasible_band(zd: HybridZeroDynamics, *, torque_limits: np.ndarray | Non
     :func:`hzd_admissible_interval`, whose entry speeds are those whose curve
     ``Z = Γ Z⁺ + Ψ`` stays in this band.
     """
-    lo = np.full_like(zd.theta, -math.inf)
-    hi = np.full_like(zd.theta, math.inf)
-    for _, q_z, q_0 in limit_rows(zd, torque_limits=torque_limits,
-                                  min_normal_force=min_normal_force, mu=mu):
-        with np.errstate(divide="ignore", invalid="ignore"):
-            bound = -q_0 / q_z
-        hi = np.where(q_z > 0.0, np.minimum(hi, bound), hi)
-        lo = np.where(q_z < 0.0, np.maximum(lo, bound), lo)
-        hi = np.where((q_z == 0.0) & (q_0 > 0.0), -math.inf, hi)
-    return lo, hi
+    return band_of_rows(zd.theta, limit_rows(zd, torque_limits=torque_limits,
+                                             min_normal_force=min_normal_force, mu=mu))
 
 
 def swing_clearance(zd: HybridZeroDynamics) -> np.ndarray:

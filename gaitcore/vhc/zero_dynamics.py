@@ -425,10 +425,18 @@ def feasible_band(zd: ZeroDynamics, *, positive_speed: bool = True,
     :func:`admissible_interval`, whose entry speeds are those whose curve
     ``Z = Γ Z0 + Ψ`` stays in this band.
     """
-    lo = np.full_like(zd.theta, -math.inf)
-    hi = np.full_like(zd.theta, math.inf)
-    for _, q_z, q_0 in limit_rows(zd, positive_speed=positive_speed, u_max=u_max,
-                                  min_normal_force=min_normal_force, mu=mu):
+    return band_of_rows(zd.theta, limit_rows(zd, positive_speed=positive_speed, u_max=u_max,
+                                             min_normal_force=min_normal_force, mu=mu))
+
+
+def band_of_rows(theta: np.ndarray, rows) -> tuple[np.ndarray, np.ndarray]:
+    """``(z_lo, z_hi)`` at each θ of ``theta`` of the limits ``rows`` (``(name, q_Z, q_0)``,
+    each ``q_Z Z + q_0 ≤ 0`` pointwise): ``Q_Z > 0`` bounds ``Z`` from above, ``Q_Z < 0``
+    from below, and a row with ``q_Z = 0`` and ``q_0 > 0`` allows no speed
+    (``z_hi = −inf``). The compass gait's and any walker's band (docs/theory.md §9.3)."""
+    lo = np.full_like(theta, -math.inf)
+    hi = np.full_like(theta, math.inf)
+    for _, q_z, q_0 in rows:
         with np.errstate(divide="ignore", invalid="ignore"):
             bound = -q_0 / q_z
         hi = np.where(q_z > 0.0, np.minimum(hi, bound), hi)
@@ -479,5 +487,5 @@ def _intersect(theta: np.ndarray, rows) -> AdmissibleInterval:
 
 
 __all__ = ["AdmissibleInterval", "Limit", "SingularConstraintError", "ZeroDynamics",
-           "admissible_interval", "alpha_beta_gamma", "check_alpha", "cumulative_integral",
-           "feasible_band", "gamma_psi", "limit_rows", "zero_dynamics"]
+           "admissible_interval", "alpha_beta_gamma", "band_of_rows", "check_alpha",
+           "cumulative_integral", "feasible_band", "gamma_psi", "limit_rows", "zero_dynamics"]
