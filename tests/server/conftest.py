@@ -24,6 +24,16 @@ TINY_LIBRARY = LibrarySpec(step_lengths=(0.3,), height_changes=(0.0,), shapes=((
                            grid=101)
 
 
+
+#: A simulation job that outlasts any test by far: the stiff VHC gait (tiny integration
+#: steps, about 5 ms a walking step compiled), 10 000 steps, about a minute. A passive
+#: 10 000-step walk takes about half a second compiled: a test that cancels, lists or
+#: times out a running job could see it finish first.
+LONG_JOB = {"model": "goswami", "steps": 10_000, "start": {"on_constraint": True},
+            "sample_dt": None,
+            "controller": {"kind": "vhc", "constraint": {"kind": "gait", "name": "flat"},
+                           "kp": 1e5, "kd": 1e3, "u_max": 1e5}}
+
 def app_settings(**overrides: object) -> Settings:
     """Settings for a test app: no 3D view, a fresh data directory, the tiny library."""
     values: dict[str, object] = {"viz_enabled": False, "default_library": TINY_LIBRARY}

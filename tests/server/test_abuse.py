@@ -16,6 +16,7 @@ import time
 
 import pytest
 
+from tests.server.conftest import LONG_JOB
 from tests.server.processes import ServerProcess
 
 START = {"convention": "drake", "x": [0.0, 0.0, 0.4, -2.0]}
@@ -25,7 +26,6 @@ SLOPE = {"kind": "slope", "angle": 0.0525}
 STIFF = {"model": "goswami", "steps": 100, "start": {"on_constraint": True},
          "controller": {"kind": "vhc", "constraint": {"kind": "gait", "name": "flat"},
                         "kp": 1e5, "kd": 1e3, "u_max": 1e5}}
-LONG = {"state": START, "terrain": SLOPE, "steps": 10_000, "sample_dt": None}
 #: Health latency bound of the issue (100 ms), with a 10× margin for a loaded 2-core box.
 HEALTH_BOUND = 1.0
 
@@ -117,7 +117,7 @@ def test_slow_bodies_are_cut_off(server):
 
 
 def test_a_dropped_event_stream_logs_one_line(server):
-    job = server.json("POST", "/api/jobs/simulate", LONG)[1]
+    job = server.json("POST", "/api/jobs/simulate", LONG_JOB)[1]
     for _ in range(3):
         with socket.create_connection(("127.0.0.1", server.port)) as s:
             s.sendall(f"GET /api/jobs/{job['id']}/events HTTP/1.1\r\nHost: localhost\r\n"

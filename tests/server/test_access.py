@@ -11,11 +11,10 @@ import pytest
 
 from server.api.errors import MAX_REPORTED
 from tests.job_events import events
-from tests.server.conftest import app_settings, make_client
+from tests.server.conftest import LONG_JOB, app_settings, make_client
 
 START = {"convention": "drake", "x": [0.0, 0.0, 0.4, -2.0]}
 SLOPE = {"kind": "slope", "angle": 0.0525}
-LONG = {"state": START, "terrain": SLOPE, "steps": 10_000, "sample_dt": None}
 ALICE, BOB = {"X-Client-Id": "alice-0123456789"}, {"X-Client-Id": "bob-0123456789ab"}
 TOKEN = "a-long-enough-test-token"
 
@@ -29,7 +28,7 @@ def jobs_client():
 
 def test_clients_see_and_cancel_only_their_own_jobs(jobs_client):
     c = jobs_client
-    job = c.post("/api/jobs/simulate", json=LONG, headers=ALICE).json()
+    job = c.post("/api/jobs/simulate", json=LONG_JOB, headers=ALICE).json()
     try:
         assert [j["id"] for j in c.get("/api/jobs", headers=ALICE).json()] == [job["id"]]
         assert c.get("/api/jobs", headers=BOB).json() == []
@@ -46,7 +45,7 @@ def test_clients_see_and_cancel_only_their_own_jobs(jobs_client):
 def test_one_client_cannot_take_every_job_slot(jobs_client):
     # Before: one client's 8 library builds took every slot; the 9th from anyone got 429.
     c = jobs_client
-    mine = [c.post("/api/jobs/simulate", json=LONG, headers=ALICE) for _ in range(3)]
+    mine = [c.post("/api/jobs/simulate", json=LONG_JOB, headers=ALICE) for _ in range(3)]
     try:
         assert [r.status_code for r in mine] == [202, 202, 429]
         assert "the limit per client" in mine[2].json()["message"]
@@ -193,7 +192,7 @@ def test_a_job_run_by_another_server_process_is_followed_through_the_database(tm
         assert b.get(f"/api/jobs/{job['id']}").json()["status"] == "succeeded"
         assert [j["id"] for j in b.get("/api/jobs", headers=ALICE).json()] == [job["id"]]
         # A cancel sent to the other process stops the job where it runs.
-        long = a.post("/api/jobs/simulate", json=LONG, headers=ALICE).json()
+        long = a.post("/api/jobs/simulate", json=LONG_JOB, headers=ALICE).json()
         for _ in range(600):  # ≤ 60 s until it runs
             if b.get(f"/api/jobs/{long['id']}").json()["status"] == "running":
                 break

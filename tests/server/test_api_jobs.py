@@ -8,11 +8,12 @@ pytest.importorskip("fastapi")
 
 from gaitcore import CompassGait, Slope, from_drake, simulate
 from tests.job_events import events
-from tests.server.conftest import app_settings, make_client
+from tests.server.conftest import LONG_JOB, app_settings, make_client
 
 START = {"convention": "drake", "x": [0.0, 0.0, 0.4, -2.0]}
 SLOPE = {"kind": "slope", "angle": 0.0525}
-#: A passive walk that lasts many seconds of wall-clock time (the gait is stable).
+#: A passive 10 000-step walk (stable; about half a second compiled): the cancel test stops
+#: it at its first progress event, and checks what it kept against gaitcore.
 LONG = {"state": START, "terrain": SLOPE, "steps": 10_000, "sample_dt": None}
 
 
@@ -74,7 +75,7 @@ def test_cancel_stops_a_running_job_and_keeps_what_it_walked(client):
 
 
 def test_a_second_job_runs_while_one_is_in_progress(client):
-    long_job = client.post("/api/jobs/simulate", json=LONG).json()
+    long_job = client.post("/api/jobs/simulate", json=LONG_JOB).json()
     events(client, long_job["id"], stop_after="progress")
     short = client.post("/api/jobs/simulate", json={"state": START, "terrain": SLOPE,
                                                     "steps": 20}).json()
@@ -84,7 +85,7 @@ def test_a_second_job_runs_while_one_is_in_progress(client):
 
 
 def test_the_time_limit_stops_a_job(client):
-    job = client.post("/api/jobs/simulate", json={**LONG, "time_limit": 0.5}).json()
+    job = client.post("/api/jobs/simulate", json={**LONG_JOB, "time_limit": 0.5}).json()
     assert job["time_limit"] == 0.5
     last = events(client, job["id"])[-1]
     assert last["type"] == "failed"
