@@ -4,14 +4,11 @@ a walk's samples kept once, and results stored in the older layout still read.""
 from __future__ import annotations
 
 import threading
-from pathlib import Path
 
 import numpy as np
 import pytest
 
-from gaitcore import CompassGait, Slope, from_drake, simulate
-from server.api.convert import Output, WalkContext, simulation_output
-from server.state import db
+from server.api.convert import Output, WalkContext
 from server.state.results import (
     WALK_ARRAYS,
     ResultStore,
@@ -20,23 +17,12 @@ from server.state.results import (
     stored_walk,
     walk_arrays,
 )
-
-SLOPE = Slope(0.0525)
+from tests.server.stores import SLOPE, open_store, three_step_walk
 
 
 @pytest.fixture(scope="module")
 def walk() -> Output:
-    """A 3-step passive walk's result, as the simulate task makes it."""
-    model = CompassGait.goswami()
-    q0, dq0 = from_drake(np.array([0.0, 0.0, 0.4, -2.0]))
-    sim = simulate(model, q0, dq0, terrain=SLOPE, steps=3)
-    return simulation_output(sim, model, SLOPE, "r0")
-
-
-def open_store(directory: Path, max_bytes: int = 1 << 30) -> ResultStore:
-    engine = db.connect(db.sqlite_url(directory))
-    db.migrate(engine)
-    return ResultStore(engine, directory / "results", max_bytes)
+    return three_step_walk()
 
 
 def reopen(store: ResultStore) -> ResultStore:

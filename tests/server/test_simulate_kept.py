@@ -6,32 +6,18 @@ from __future__ import annotations
 
 import os
 import time
-from pathlib import Path
 
 import numpy as np
 import pytest
 
-from gaitcore import CompassGait, Slope, from_drake, simulate
-from server.api.convert import Output, simulation_output
-from server.state import db
-from server.state.results import ORPHAN_AGE, ResultStore, Written, new_id, written
-
-SLOPE = Slope(0.0525)
+from server.api.convert import Output
+from server.state.results import ORPHAN_AGE, Written, new_id, written
+from tests.server.stores import open_store, three_step_walk
 
 
 @pytest.fixture(scope="module")
 def walk() -> Output:
-    """A 3-step passive walk's result, as the simulate task makes it."""
-    model = CompassGait.goswami()
-    q0, dq0 = from_drake(np.array([0.0, 0.0, 0.4, -2.0]))
-    sim = simulate(model, q0, dq0, terrain=SLOPE, steps=3)
-    return simulation_output(sim, model, SLOPE, "r0")
-
-
-def open_store(directory: Path, max_bytes: int = 1 << 30) -> ResultStore:
-    engine = db.connect(db.sqlite_url(directory))
-    db.migrate(engine)
-    return ResultStore(engine, directory / "results", max_bytes)
+    return three_step_walk()
 
 
 def test_a_result_written_by_its_worker_is_the_one_the_store_would_write(tmp_path, walk):
