@@ -322,18 +322,20 @@ export class Designer extends EventTarget {
 
   /** Keep the design as it is before a change (one drag, however slow, or a burst of
    * edits is one step); `before`: a snapshot taken earlier (a change that waited for the
-   * server). */
-  _remember(before = null) {
+   * server). A change `alone` (a loaded gait, another source, kind or family: anything but
+   * a drag or a typed edit) is a step of its own: it joins no burst before it, and the
+   * next edit, however soon, starts another step. */
+  _remember(before = null, { alone = before !== null } = {}) {
     const now = performance.now();
     const dragging = before === null && (this.mode === "walker" ? this.outputs.dragging : this.editor.dragging !== null);
-    if (before !== null) this.history.at = 0;
+    if (alone) this.history.at = -Infinity;
     const sameDrag = dragging && this.history.dragging;
     if (!sameDrag && (now - this.history.at > 400 || !this.history.undo.length)) {
       this.history.undo.push(before ?? this._snapshot());
       if (this.history.undo.length > 100) this.history.undo.shift();
     }
     this.history.dragging = dragging;
-    this.history.at = now;
+    this.history.at = alone ? -Infinity : now;
     this.history.redo = [];
     this._historyButtons();
   }
@@ -351,7 +353,7 @@ export class Designer extends EventTarget {
     if (!from.length) return;
     to.push(this._snapshot());
     const { gait, outputs } = from.pop();
-    this.history.at = 0;
+    this.history.at = -Infinity;
     this.store.update((s) => { s.gait = gait; s.outputs = outputs; }, { source: "designer" });
     this._historyButtons();
     if (outputs !== null) {
@@ -373,8 +375,7 @@ export class Designer extends EventTarget {
    * it was analysed under; one step to undo. */
   loadConstraint(constraint, design = {}) {
     if (this.mode !== "compass") this._showFamily("compass");
-    this.history.at = 0;
-    this._remember();
+    this._remember(null, { alone: true });
     this.store.update((s) => {
       s.gait = { source: "custom", constraint: structuredClone(constraint) };
       s.outputs = null;
@@ -407,13 +408,13 @@ export class Designer extends EventTarget {
         return;
       }
       // A named gait walks the ground it was designed for: the designer analyses it there.
-      this._remember();
+      this._remember(null, { alone: true });
       this.store.update((s) => {
         s.gait = { source: name, constraint };
         if (this.gaitDesign) s.design.slope = this.gaitDesign.slope;
       });
     } else if (name === "linear") {
-      this._remember();
+      this._remember(null, { alone: true });
       this.store.update((s) => { s.gait = { source: "linear", constraint: defaultLinear() }; });
     } else {
       return;
@@ -430,7 +431,7 @@ export class Designer extends EventTarget {
           theta0: c.theta0, thetaf: c.thetaf }
       : { kind, theta0: c.theta0, thetaf: c.thetaf,
           coefficients: [0, 1, 2, 3, 4, 5].map((i) => c.slope * (c.theta0 + (i / 5) * (c.thetaf - c.theta0)) + c.offset) };
-    this._remember();
+    this._remember(null, { alone: true });
     this.store.update((s) => { s.gait = { source: "custom", constraint: next }; });
     this.load();
   }
@@ -637,7 +638,7 @@ export class Designer extends EventTarget {
       return;
     }
     if (this.store.s.outputs !== null && this.store.s.outputs !== undefined) {
-      this._remember();
+      this._remember(null, { alone: true });
       this.store.update((s) => { s.outputs = null; }, { source: "designer" });
     }
     this.load();

@@ -114,6 +114,40 @@ def test_rabbits_outputs_survive_a_link_and_undo_steps_through_them(browser, ser
     assert rec.errors == [], rec.errors
 
 
+def test_a_drag_at_once_after_the_first_design_is_a_step_of_its_own(browser, server):
+    """A burst of edits within 400 ms is one undo step, but a design the server loaded is a
+    step of its own: a drag made at once after it (here: the page's clock stands still, so
+    every change looks instant) is undone back to that design, not past it to the compass
+    gait."""
+    page, rec = open_page(browser, server)
+    try:
+        page.click("#tab-walkers")
+        page.select_option("#walker-pick", "rabbit")
+        page.wait_for_selector("#walker-panel[data-walker=rabbit]", state="attached")
+        page.click("#tab-design")
+        page.evaluate("() => { const t = performance.now(); performance.now = () => t; }")
+        seq = page.get_attribute("#view-design", "data-seq")
+        page.select_option("#design-family", "walker")
+        _answered(page, seq)
+        initial = page.evaluate("window.gaitExplorer.store.s.outputs")
+        _drag(page, "left_knee", 2, -30)
+        wait_for(lambda: page.evaluate("window.gaitExplorer.store.s.outputs") != initial,
+                 timeout=60, what="the drag in the scenario")
+        dragged = page.evaluate("window.gaitExplorer.store.s.outputs")
+        _shows(page, dragged)
+        page.click("#gait-undo")
+        _shows(page, initial)
+        assert page.get_attribute("#view-design", "data-family") == "walker"
+        page.click("#gait-undo")  # and one more step back: the compass designer
+        wait_for(lambda: page.get_attribute("#view-design", "data-family") == "compass",
+                 timeout=60, what="the compass designer")
+        assert page.evaluate("window.gaitExplorer.store.s.outputs") is None
+        assert page.is_disabled("#gait-undo")
+    finally:
+        page.close()
+    assert rec.errors == [], rec.errors
+
+
 def test_rabbit_gets_one_editor_per_motor_and_a_drag_moves_the_apis_numbers(browser, server):
     page, _ = open_page(browser, server)
     try:
