@@ -59,6 +59,9 @@ from gaitcore import (
     simulate_batch,
     walker_preset,
 )
+from gaitcore.hybrid import kernel
+from gaitcore.hybrid.compiled import problem
+from gaitcore.hybrid.swing import GuardRule
 from gaitcore.vhc.hzd_controller import HZDController
 from gaitcore.vhc.optimize import GaitLimits, optimize_gait
 
@@ -160,6 +163,34 @@ def method_budget() -> tuple[int, int, float]:
     loop(P, x, 10)
     best = best_and_median(lambda: loop(P, x, 100_000), 7, time.process_time)[0]
     return sol.t.size - 1, int(sol.nfev), best / 100_000
+
+
+def dp54_at_equal_accuracy() -> tuple[float, int, int, float]:
+    """Whether Dormand–Prince 5(4) (scipy's ``RK45``) is cheaper at the same accuracy:
+    DOP853's end-of-period error at rtol 1e-10 (against DOP853 at rtol 1e-13), the
+    loosest RK45 rtol (half decades from 1e-10 down) whose error is as small, and both
+    methods' right-hand-side evaluations over the period."""
+    from scipy.integrate import solve_ivp
+
+    f = MODEL.vector_field()
+
+    def rhs(t, x):
+        a1, a2 = f(x[0], x[1], x[2], x[3], 0.0)
+        return [x[2], x[3], a1, a2]
+
+    x0 = np.r_[START[0], START[1]]
+
+    def run(method: str, rtol: float):
+        return solve_ivp(rhs, (0.0, PERIOD), x0, method=method, rtol=rtol, atol=rtol * 1e-2)
+
+    ref = run("DOP853", 1e-13).y[:, -1]
+    dop = run("DOP853", 1e-10)
+    err = float(np.max(np.abs(dop.y[:, -1] - ref)))
+    for rtol in 10.0 ** -np.arange(10.0, 14.0, 0.5):
+        rk = run("RK45", rtol)
+        if np.max(np.abs(rk.y[:, -1] - ref)) <= err:
+            break
+    return err, int(dop.nfev), int(rk.nfev), float(rtol)
 
 
 def load() -> str:
@@ -405,6 +436,13 @@ def main() -> None:
              f"(best compiled run {best:.4f} s: {drake / best:.0f}x; median CPU seconds "
              f"{compiled_cpu:.4f} vs {drake_cpu:.4f}: {drake_cpu / compiled_cpu:.0f}x)")
           + f" — {note}")
+    P = problem(MODEL, SLOPE, None, GuardRule())
+    x0 = np.r_[START[0], START[1]]
+    kernel_cpu = cpu_median(lambda: kernel.walk(P, x0, 0.0, 0.0, STEPS, 1000.0, 1e-10, 1e-12,
+                                                -1.0), 3 * reps)
+    print(f"   of the compiled run's {compiled_cpu * 1e3:.2f} ms CPU, the kernel call alone "
+          f"(kernel.walk) takes {kernel_cpu * 1e3:.2f} ms; checks and building the result "
+          f"{(compiled_cpu - kernel_cpu) * 1e3:.2f} ms")
     print(f"   median CPU seconds: compiled {compiled_cpu:.4f}, scipy {scipy_cpu:.4f} "
           f"({scipy_cpu / compiled_cpu:.0f}x)"
           + ("" if drake_cpu is None else f", Drake {drake_cpu:.4f} "
@@ -414,6 +452,11 @@ def main() -> None:
           f"(rtol 1e-10); the compiled field takes {per_f * 1e9:.0f} ns, so integration "
           f"alone is {STEPS * n_f * per_f * 1e3:.2f} ms of the {STEPS} steps "
           f"({compiled * 1e6 / STEPS:.0f} µs a walking step all told)")
+    err, n_dop, n_rk45, rtol_rk45 = dp54_at_equal_accuracy()
+    print(f"   Dormand–Prince 5(4) at the same accuracy: DOP853 at rtol 1e-10 ends one period "
+          f"{err:.1e} from the reference; RK45 needs rtol {rtol_rk45:.1e} for as small an "
+          f"error, {n_rk45} right-hand sides against DOP853's {n_dop} "
+          f"({n_rk45 / n_dop:.1f}x as many)")
 
     gait = hzd_gait("flat")
     q0, dq0 = gait.initial_state()

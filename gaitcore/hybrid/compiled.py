@@ -165,9 +165,9 @@ def _records(model: CompassGait | Walker, rec: np.ndarray, n: int, q0: np.ndarra
 
     The rows are this call's own array (a boolean index copies), so the records hold views
     of its disjoint slices, as good as copies; each column's views are made in one go
-    (``list`` of a 2-D array) and the records built positionally, a few microseconds a
-    step less than slicing row by row."""
-    from gaitcore.hybrid.simulate import StepRecord
+    (``list`` of a 2-D array) and the records built by :func:`step_records`, a few
+    microseconds a step less than slicing row by row and calling the constructor."""
+    from gaitcore.hybrid.simulate import step_records
 
     done = rec[~np.isnan(rec[:, 0])]
     if not done.size:
@@ -179,9 +179,9 @@ def _records(model: CompassGait | Walker, rec: np.ndarray, n: int, q0: np.ndarra
     feet, holds, q_pre, dq_pre, q_post, dq_post, impulse = map(list, (
         done[:, 1:3], done[:, 3:5], pre[:, :n], pre[:, n:], post[:, :n], post[:, n:],
         done[:, 5 + 4 * n:7 + 4 * n]))
-    return list(map(StepRecord, range(len(t)), [0.0, *t[:-1]], t, feet, holds,
-                    [q0, *q_post[:-1]], [dq0, *dq_post[:-1]], q_pre, dq_pre, q_post,
-                    dq_post, impulse, lost.tolist()))
+    return step_records(list(range(len(t))), [0.0, *t[:-1]], t, feet, holds,
+                        [q0, *q_post[:-1]], [dq0, *dq_post[:-1]], q_pre, dq_pre, q_post,
+                        dq_post, impulse, lost.tolist())
 
 
 def _message(model, terrain, rule, status, inside, k, t, x, foot, t_max, steps, records) -> str:

@@ -28,6 +28,7 @@ Every way a run can end is a :class:`WalkStatus` with a message, never an except
 
 from __future__ import annotations
 
+import dataclasses
 import enum
 import functools
 import math
@@ -121,6 +122,24 @@ class StepRecord:
     @property
     def step_dy(self) -> float:
         return float(self.foothold[1] - self.stance_foot[1])
+
+
+def step_records(*columns: list) -> list[StepRecord]:
+    """One :class:`StepRecord` per row of ``columns`` (one list per field, in field
+    order), each the record ``StepRecord(*row)`` would build. A frozen dataclass's
+    ``__init__`` sets every field through ``object.__setattr__`` (about 3 µs a record, a
+    fifth of a compiled 100-step walk); here the fields go straight into each instance's
+    ``__dict__``, the same objects, and the record stays frozen."""
+    new, names, out = object.__new__, _STEP_FIELDS, []
+    assert len(columns) == len(names), "one column per StepRecord field"
+    for row in zip(*columns, strict=True):
+        rec = new(StepRecord)
+        rec.__dict__.update(zip(names, row, strict=False))  # lengths: checked above
+        out.append(rec)
+    return out
+
+
+_STEP_FIELDS = tuple(f.name for f in dataclasses.fields(StepRecord))
 
 
 @dataclass(frozen=True, eq=False)

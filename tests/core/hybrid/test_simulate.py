@@ -190,3 +190,29 @@ def test_no_foot_strike_is_missed_between_integrator_steps(terrain):
             assert np.all(gap[ahead] >= -1e-9), "the foot went into the ground unseen"
             dipped += bool(np.any(gap[ahead] < 2e-3))
     assert dipped > 0, "no start came close to the ground: the test proves nothing"
+
+
+def test_step_records_are_the_constructors_records_and_stay_frozen():
+    """The compiled engine's fast record builder makes exactly what ``StepRecord(*row)``
+    makes: the same field objects, the same frozen dataclass."""
+    import dataclasses
+
+    from gaitcore.hybrid.simulate import StepRecord, step_records
+
+    sim = simulate(MODEL, *CYCLE, terrain=Slope(0.0525), steps=3, sample_dt=None)
+    names = [f.name for f in dataclasses.fields(StepRecord)]
+    rows = [[getattr(r, name) for name in names] for r in sim.steps]
+    fast = step_records(*map(list, zip(*rows, strict=True)))
+    for rec, row in zip(fast, rows, strict=True):
+        slow = StepRecord(*row)
+        assert type(rec) is StepRecord
+        assert vars(rec).keys() == vars(slow).keys()
+        assert all(getattr(rec, n) is getattr(slow, n) for n in names)
+        with pytest.raises(dataclasses.FrozenInstanceError):
+            rec.t_impact = 0.0  # type: ignore[misc]
+        assert rec.duration == slow.duration and rec.step_length == slow.step_length
+    columns = list(map(list, zip(*rows, strict=True)))
+    with pytest.raises(AssertionError):  # one list per field
+        step_records(*columns, columns[0])
+    with pytest.raises(ValueError):  # of equal lengths
+        step_records(*columns[:-1], columns[-1][:-1])
