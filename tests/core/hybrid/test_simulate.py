@@ -196,6 +196,7 @@ def test_step_records_are_the_constructors_records_and_stay_frozen():
     """The compiled engine's fast record builder makes exactly what ``StepRecord(*row)``
     makes: the same field objects, the same frozen dataclass."""
     import dataclasses
+    import pickle
 
     from gaitcore.hybrid.simulate import StepRecord, step_records
 
@@ -211,6 +212,8 @@ def test_step_records_are_the_constructors_records_and_stay_frozen():
         with pytest.raises(dataclasses.FrozenInstanceError):
             rec.t_impact = 0.0  # type: ignore[misc]
         assert rec.duration == slow.duration and rec.step_length == slow.step_length
+        back = pickle.loads(pickle.dumps(rec))  # results cross to and from worker processes
+        assert all(np.array_equal(getattr(back, n), getattr(slow, n)) for n in names)
     columns = list(map(list, zip(*rows, strict=True)))
     with pytest.raises(AssertionError):  # one list per field
         step_records(*columns, columns[0])
