@@ -31,6 +31,11 @@ from gaitcore.vhc.controller import ConstraintController
 from gaitcore.vhc.hzd_controller import HZDController
 
 MAX_EXECUTED_STEPS = 2_000
+#: What every replanning is bounded by unless ``plan_options`` says otherwise: expanded
+#: nodes (:func:`~gaitcore.planning.search.plan`'s ``max_nodes``, its default), never
+#: the wall clock, so a run's outcome depends on its inputs alone, not on the machine's
+#: speed or load.
+PLAN_BUDGET: dict[str, object] = {"max_nodes": 200_000, "time_limit": None}
 
 
 class ExecutionStatus(enum.StrEnum):
@@ -129,7 +134,10 @@ def execute(library: PrimitiveLibrary, terrain: Terrain, start: PlanStart, goal:
 
     Args:
         library, terrain, start, goal, planner, cost, rules: as for
-            :func:`~gaitcore.planning.search.plan`; ``plan_options`` passes the rest on.
+            :func:`~gaitcore.planning.search.plan`; ``plan_options`` passes the rest on
+            over :data:`PLAN_BUDGET` (a node budget and no wall-clock limit: give
+            ``time_limit`` here to bound each replanning by wall seconds instead, which
+            makes the outcome depend on the machine).
         horizon: plan this many steps ahead each cycle (None: all the way to the goal).
         kp, kd: the controller's gains on the constraint error.
         rtol, atol: simulation tolerances.
@@ -159,7 +167,7 @@ def execute(library: PrimitiveLibrary, terrain: Terrain, start: PlanStart, goal:
     walked: list[ExecutedStep] = []
     sims: list[Simulation] = []
     status, message = ExecutionStatus.STEP_LIMIT, f"stopped after {max_steps} steps"
-    options = plan_options or {}
+    options = PLAN_BUDGET | (plan_options or {})
     for k in range(max_steps):
         if _reached(goal, x, k):
             status, message = ExecutionStatus.SUCCESS, f"walked {k} steps to x = {x:.3f} m"
@@ -247,5 +255,5 @@ def _join(sims: list[Simulation], status: ExecutionStatus, message: str, q: np.n
                       q_final=q, dq_final=dq, stance_foot_final=foot, t_final=t0)
 
 
-__all__ = ["ExecutedStep", "Execution", "ExecutionStatus", "execute", "perturbed",
-           "start_state"]
+__all__ = ["PLAN_BUDGET", "ExecutedStep", "Execution", "ExecutionStatus", "execute",
+           "perturbed", "start_state"]

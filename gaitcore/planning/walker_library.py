@@ -29,6 +29,7 @@ after the impact) and be reshaped, least, to keep the stance link turning forwar
 from __future__ import annotations
 
 import math
+import os
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any
@@ -37,6 +38,7 @@ import numpy as np
 from scipy.optimize import least_squares, linprog
 
 from gaitcore.model.walker import Walker
+from gaitcore.planning.gait_cache import gait_key, load_gaits, store_gaits
 from gaitcore.planning.library import (
     MAX_CONFIGURATIONS,
     TABLE,
@@ -235,10 +237,29 @@ def _bend(vc: VirtualConstraint) -> np.ndarray:
     return a[:, 2:vc.degree - 1] - _line(a)
 
 
-def optimal_gaits(walker: Walker, spec: GaitLibrarySpec, progress: Progress | None = None
-                  ) -> list[VirtualConstraint]:
+def optimal_gaits(walker: Walker, spec: GaitLibrarySpec, progress: Progress | None = None,
+                  *, cache: str | os.PathLike | None = None) -> list[VirtualConstraint]:
     """The optimiser's periodic gait for every step length, each search warm-started
-    from the previous optimum (neighbouring configurations have neighbouring gaits)."""
+    from the previous optimum (neighbouring configurations have neighbouring gaits).
+
+    ``cache``: a directory of :mod:`~gaitcore.planning.gait_cache` entries: the gaits
+    are read from it when an entry of the same inputs is there and valid, else found
+    and stored in it (None: always found).
+    """
+    if cache is None:
+        return _optimal_gaits(walker, spec, progress)
+    key = gait_key(walker, spec)
+    gaits = load_gaits(cache, key)
+    if gaits is None or len(gaits) != len(spec.step_lengths):
+        gaits = _optimal_gaits(walker, spec, progress)
+        store_gaits(cache, key, gaits)
+    elif progress:
+        progress(len(gaits), len(spec.step_lengths))
+    return gaits
+
+
+def _optimal_gaits(walker: Walker, spec: GaitLibrarySpec, progress: Progress | None
+                   ) -> list[VirtualConstraint]:
     gaits: list[VirtualConstraint] = []
     initial = None
     for i, length in enumerate(spec.step_lengths):
@@ -426,8 +447,8 @@ def _analyse(args) -> dict:
 
 def build_walker_library(walker: Walker, spec: GaitLibrarySpec | None = None, *,
                          gaits: list[VirtualConstraint] | None = None,
-                         workers: int | None = None, progress: Progress | None = None
-                         ) -> PrimitiveLibrary:
+                         workers: int | None = None, progress: Progress | None = None,
+                         gait_cache: str | os.PathLike | None = None) -> PrimitiveLibrary:
     """Design and analyse every primitive ``(a → b)`` of ``spec``'s configurations for
     ``walker`` (module docstring).
 
@@ -435,14 +456,15 @@ def build_walker_library(walker: Walker, spec: GaitLibrarySpec | None = None, *,
         walker: the walker (one degree of underactuation, mirror data for the impact).
         spec: the configurations and design choices (default :class:`GaitLibrarySpec`).
         gaits: the optimal flat gaits per step length, if already found
-            (:func:`optimal_gaits`); else they are found first.
+            (:func:`optimal_gaits`); else they are found first (read from and stored
+            in the directory ``gait_cache`` when given: :mod:`~gaitcore.planning.gait_cache`).
         workers: processes for the analysis; default all cores, 1 runs here.
         progress: called as ``progress(done, total)`` as primitives complete.
     """
     if not isinstance(walker, Walker):
         raise ValueError("walker must be a Walker (a compass gait uses build_library)")
     spec = GaitLibrarySpec() if spec is None else spec
-    gaits = optimal_gaits(walker, spec) if gaits is None else list(gaits)
+    gaits = optimal_gaits(walker, spec, cache=gait_cache) if gaits is None else list(gaits)
     if len(gaits) != len(spec.step_lengths):
         raise ValueError(f"gaits: one per step length ({len(spec.step_lengths)}), got "
                          f"{len(gaits)}")

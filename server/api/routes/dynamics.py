@@ -1,4 +1,9 @@
-"""POST /api/dynamics: M, C, G, accelerations and energies at one state, of any walker."""
+"""POST /api/dynamics: M, C, G, accelerations and energies at one state, of any walker.
+
+A general walker (a preset, links, a URDF document) is built in a worker process, never
+in the event loop (:func:`~server.api.routes.libraries.walker_of`): a large URDF cannot
+stall the server; the equations at one state are then cheap.
+"""
 
 from __future__ import annotations
 
@@ -9,9 +14,10 @@ from fastapi import APIRouter, Body
 
 from server.api.convert import dynamics_result, walker_dynamics_result
 from server.api.errors import InputError, core_input, error_responses
+from server.api.routes.libraries import walker_of
 from server.api.schemas.common import DrakeState, compass_of
 from server.api.schemas.dynamics import DynamicsRequest, DynamicsResult, WalkerDynamicsResult
-from server.api.schemas.walker import build_walker
+from server.services import Services, ServicesDep
 
 router = APIRouter(tags=["dynamics"])
 
@@ -32,9 +38,8 @@ EXAMPLES = {
 }
 
 
-def _general(body: DynamicsRequest) -> WalkerDynamicsResult:
-    with core_input(("body", "model")):
-        walker = build_walker(body.model)
+async def _general(body: DynamicsRequest, services: Services) -> WalkerDynamicsResult:
+    walker = await walker_of(services, body.model)
     if isinstance(body.state, DrakeState):
         raise InputError(f"Drake's angles are the compass gait's: give walker "
                          f"{walker.name!r}'s state as its own {walker.n} coordinates "
@@ -63,11 +68,11 @@ def _general(body: DynamicsRequest) -> WalkerDynamicsResult:
                          "({convention: 'seed', q, dq}; docs/theory.md §4.2): M, C, "
                          "G, h = C q̇ + G, B, q̈ under `u` (one number for every motor or one "
                          "per motor), energies, angular momentum and every named point.")
-def dynamics(body: Annotated[DynamicsRequest, Body(openapi_examples=EXAMPLES)]
-             ) -> DynamicsResult | WalkerDynamicsResult:
+async def dynamics(body: Annotated[DynamicsRequest, Body(openapi_examples=EXAMPLES)],
+                   services: ServicesDep) -> DynamicsResult | WalkerDynamicsResult:
     model = compass_of(body.model)
     if model is None:
-        return _general(body)
+        return await _general(body, services)
     if not isinstance(body.state, DrakeState) and len(body.state.q) != 2:
         raise InputError(f"state.q must have the compass gait's 2 coordinates (q1, q2), got "
                          f"{len(body.state.q)}", ("body", "state", "seed", "q"))

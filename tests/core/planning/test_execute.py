@@ -1,10 +1,18 @@
 """Receding-horizon execution: plans are walked by the full hybrid simulation."""
 
+import time
+
 import numpy as np
 import pytest
 
 from gaitcore import Flat, random_blocks
-from gaitcore.planning.execute import ExecutionStatus, execute, perturbed, start_state
+from gaitcore.planning.execute import (
+    PLAN_BUDGET,
+    ExecutionStatus,
+    execute,
+    perturbed,
+    start_state,
+)
 from gaitcore.planning.search import Goal, PlanStart
 from tests.planning_fixtures import start_speed
 
@@ -83,3 +91,48 @@ def test_disturbances_are_reported_not_raised(library):
 def test_bad_execution_options_raise(library, kwargs, words):
     with pytest.raises(ValueError, match=words):
         execute(library, Flat(), PlanStart(0.0, 0, 1.0), Goal(x=1.0), **kwargs)
+
+
+class _SlowClock:
+    """``time.perf_counter`` of a machine so slow (or so loaded) that 10 s pass between
+    any two readings: every wall-clock limit below 10 s has passed at its first check."""
+
+    def __init__(self):
+        self.now = 0.0
+
+    def __call__(self):
+        self.now += 10.0
+        return self.now
+
+
+def _outcome(run):
+    return (run.status, [s.primitive for s in run.steps],
+            [s.plan_nodes for s in run.steps], run.footholds.tobytes())
+
+
+def test_the_outcome_does_not_depend_on_the_machines_speed(library, monkeypatch):
+    """Replanning is bounded by expanded nodes, not by the wall clock: the same course
+    walked on a machine whose clock runs 10 s per reading plans the same primitives,
+    expands the same nodes and lands on the same footholds, bit for bit. (Under the
+    planner's default 5 s wall-clock limit every replanning gave up at once.)"""
+    start = PlanStart(-0.9, library.configuration_of(0.3, 0.0), start_speed(library, 0.3))
+    normal = execute(library, course(2), start, Goal(x=1.5),
+                     planner="best_first_viability", sample_dt=None)
+    assert normal.ok and len(normal.steps) >= 5, normal.message
+    monkeypatch.setattr(time, "perf_counter", _SlowClock())
+    slow = execute(library, course(2), start, Goal(x=1.5),
+                   planner="best_first_viability", sample_dt=None)
+    assert _outcome(slow) == _outcome(normal)
+    assert min(s.plan_wall_time for s in slow.steps) >= 10.0   # the clock was slow
+
+
+def test_a_wall_clock_limit_is_only_there_when_asked_for(library, monkeypatch):
+    """``plan_options={"time_limit": …}`` bounds each replanning by wall seconds, and on
+    the slow machine the first one gives up: the run fails its planning, with a status."""
+    start = PlanStart(-0.9, library.configuration_of(0.3, 0.0), start_speed(library, 0.3))
+    assert PLAN_BUDGET["time_limit"] is None
+    monkeypatch.setattr(time, "perf_counter", _SlowClock())
+    run = execute(library, course(2), start, Goal(x=1.5), planner="best_first_viability",
+                  sample_dt=None, plan_options={"time_limit": 5.0})
+    assert run.status is ExecutionStatus.PLANNING_FAILED and not run.steps
+    assert "time_limit" in run.message
