@@ -27,7 +27,7 @@ import os
 import tempfile
 import zipfile
 from pathlib import Path
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 import scipy
@@ -126,13 +126,14 @@ def store_gaits(directory: str | os.PathLike, key: str,
               "coefficients": np.stack([np.asarray(g.coefficients, dtype=float)
                                         for g in gaits])}
     meta = json.dumps({"format": FORMAT, "key": key, "checksum": _checksum(arrays)})
+    members: dict[str, Any] = {"meta": np.array(meta), **arrays}
     directory = Path(directory)
     directory.mkdir(parents=True, exist_ok=True)
     path = entry_path(directory, key)
     fd, tmp = tempfile.mkstemp(dir=directory, prefix=".gaits-", suffix=".npz")
     try:
         with os.fdopen(fd, "wb") as out:
-            np.savez(out, meta=np.array(meta), **arrays)
+            np.savez(out, **members)
         os.replace(tmp, path)
     except BaseException:
         Path(tmp).unlink(missing_ok=True)
