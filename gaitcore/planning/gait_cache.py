@@ -21,6 +21,7 @@ written to a temporary file and renamed, so concurrent builds never read half a 
 
 from __future__ import annotations
 
+import dataclasses
 import hashlib
 import json
 import os
@@ -59,15 +60,12 @@ def _source_digest() -> str:
 
 def gait_inputs(walker: Walker, spec: GaitLibrarySpec) -> dict:
     """Everything the optimal gaits of ``spec`` for ``walker`` depend on, as plain data."""
-    lim = spec.limits
-    torque = lim.torque_limits
     return {"format": FORMAT, "walker": describe_walker(walker),
             "step_lengths": list(spec.step_lengths), "speed": spec.speed,
             "degree": spec.degree,
-            "limits": {"mu": lim.mu, "min_clearance": lim.min_clearance,
-                       "torque_limits": list(torque) if isinstance(torque, tuple) else torque,
-                       "margin": lim.margin, "max_multiplier": lim.max_multiplier,
-                       "swing_path": lim.swing_path},
+            # every field of the limits, a field added later included (a tuple of
+            # torque limits is written as a list)
+            "limits": dataclasses.asdict(spec.limits),
             "sources": _source_digest(), "numpy": np.__version__, "scipy": scipy.__version__}
 
 
