@@ -199,7 +199,12 @@ def main() -> None:
     libs = {}
     for name in args.walkers.split(","):
         lib = generate(name, args.gait_cache or None, args.baseline)
-        c, z = flat_start(lib, 0.35)
+        try:
+            c, z = flat_start(lib, 0.35)
+        except ValueError as err:  # a library nothing can start walking on is left out
+            print(f"  {name}: left out of the tables, {err} ({int(lib.feasible.sum())} of "
+                  f"{len(lib)} primitives feasible)", flush=True)
+            continue
         libs[f"{name} ({len(lib)} primitives)"] = (lib, PlanStart(0.1 - RUN_UP, c, z))
     compass = build_library(MODEL, LibrarySpec())
     libs["compass heavy_hip (3600, the default)"] = (compass, start_for(compass))
