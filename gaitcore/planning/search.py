@@ -40,7 +40,7 @@ import numpy as np
 from gaitcore.planning.footholds import FootholdRules, Footholds
 from gaitcore.planning.intervals import sequence_interval
 from gaitcore.planning.library import PrimitiveLibrary
-from gaitcore.planning.viability import ViabilityMap, viability_map
+from gaitcore.planning.viability import MAX_INTERVALS, ViabilityMap, viability_map
 from gaitcore.terrain.profiles import Terrain
 
 PLANNERS = ("greedy", "best_first", "best_first_energy", "best_first_viability")
@@ -127,39 +127,77 @@ class _Search:
         self.weight = m.total_mass * m.gravity
         self.l_max = float(self.lengths.max())
         self.ahead = np.linspace(0.0, 2.0 * self.l_max, 9)  # the terrain looked ahead at
+        # The distinct step lengths, and each configuration's among them.
+        self.spot_lengths, self.spot_of = np.unique(self.lengths, return_inverse=True)
         self.step_cost = 1.0 if cost == "steps" else self._typical_cost()
         self.proof: str | None = None  # why no plan can exist, when that is proved
         self._nominal()
 
     # -- expansion ---------------------------------------------------------------------
-    def children(self, x: float, h: float, config: int, z: float,
-                 vmap: ViabilityMap | None = None):
-        """Feasible primitives from a node: ``(k, x', h', z⁺', z⁻)`` arrays. With a
-        viability map the foothold checks were done when it was built: its moves from
-        ``x`` are cut to the configuration and the speed."""
+    def children(self, x: float, h: float, config: int, z: float):
+        """Feasible primitives from a node, foothold and swing checked: ``(k, x', h', z⁺',
+        z⁻)`` arrays, ``k`` ascending, or None."""
         lib = self.lib
-        i = None if vmap is None else vmap.index(x)
-        moves = None if vmap is None or i is None else vmap.moves[i]
-        if moves is not None:
-            ks = moves[(lib.start[moves] == config) & (lib.z_lo[moves] <= z)
-                       & (z <= lib.z_hi[moves])]
-            if ks.size == 0:
-                return None
-            ends = lib.end[ks]
-            x_new, h_new = x + self.lengths[ends], h + self.heights[ends]
-        else:
-            ks = lib.feasible_from(config, z)
-            if ks.size == 0:
-                return None
-            ends = lib.end[ks]
-            x_new = x + self.lengths[ends]
-            h_new = h + self.heights[ends]
-            ok = self.footholds.valid(ks, x, h, x_new, h_new)
-            if not ok.any():
-                return None
-            ks, ends, x_new, h_new = ks[ok], ends[ok], x_new[ok], h_new[ok]
+        ks = lib.feasible_from(config, z)
+        if ks.size == 0:
+            return None
+        ends = lib.end[ks]
+        x_new = x + self.lengths[ends]
+        h_new = h + self.heights[ends]
+        ok = self.footholds.valid(ks, x, h, x_new, h_new)
+        if not ok.any():
+            return None
+        ks, ends, x_new, h_new = ks[ok], ends[ok], x_new[ok], h_new[ok]
         step = lib.step_map(ks)
         return ks, x_new, h_new, step(z), step.pre_impact(z)
+
+    def map_moves(self, vmap: ViabilityMap, i: int, config: int) -> np.ndarray:
+        """The map's moves from its foothold ``i`` that start in ``config`` (the foothold
+        checks were done when the map was built) and what expanding a node needs of
+        them, one column per move: rows ``k``, end configuration, spot (an index into
+        :attr:`spot_lengths`), ``Z_lo``, ``Z_hi``, the rows of :meth:`columns`, whether
+        the landing is at the target, and the lows, then the highs, of the viable set of
+        the lattice foothold it lands on (the one the recursion used; ``MAX_INTERVALS``
+        rows each). Kept in the map's memo: the replans of one walk expand the same
+        footholds again."""
+        key = ("moves", i, int(config))
+        got = vmap.memo.get(key)
+        if got is None:
+            lib = self.lib
+            moves = vmap.moves[i]
+            assert moves is not None  # the caller expands only footholds before the target
+            ks = moves[lib.start[moves] == config]
+            ends = lib.end[ks]
+            spot = self.spot_of[ends]
+            j, on, beyond = vmap.lookup(vmap.positions[i] + self.spot_lengths)
+            assert on[spot].all()  # the recursion kept only moves that land on the lattice
+            landing = vmap.sets[j[spot], ends]                    # (k, M, 2)
+            got = np.vstack([ks, ends, spot, lib.z_lo[ks], lib.z_hi[ks],
+                             self.columns()[:, ks], beyond[spot], landing[:, :, 0].T,
+                             landing[:, :, 1].T])
+            if len(vmap.memo) >= _MEMO_SIZE:
+                vmap.memo.clear()
+            vmap.memo[key] = got
+        return got
+
+    def columns(self) -> np.ndarray:
+        """Per primitive, rows: step length and height change of its end configuration,
+        ``Γ_f``, ``Ψ_f``, ``δ²`` into the end configuration, the kinetic-energy factor,
+        and the end configuration's viable hull ``lo, hi`` and its width (1 where it is
+        empty or unbounded). A property of the library alone, gathered once."""
+        lib = self.lib
+        if "columns" not in lib._cache:
+            viable = _library_viable(lib)
+            lo, hi = viable[lib.end, 0], viable[lib.end, 1]
+            width = np.where(np.isfinite(hi - lo) & (hi > lo), hi - lo, 1.0)
+            lib._cache["columns"] = np.array([
+                self.lengths[lib.end], self.heights[lib.end], lib.gamma_f, lib.psi_f,
+                lib.delta[lib.end] ** 2, lib.kinetic_f, lo, hi, width])
+        return lib._cache["columns"]
+
+    def highest_ahead(self, x: np.ndarray) -> np.ndarray:
+        """The highest ground over :attr:`ahead` from each foothold ``x``."""
+        return np.max(self.terrain.height(x[:, None] + self.ahead[None, :]), axis=1)
 
     # -- costs and heuristics ----------------------------------------------------------
     def step_costs(self, ks: np.ndarray, z: float) -> np.ndarray:
@@ -204,12 +242,14 @@ class _Search:
         lib = self.lib
         return lib.kinetic_f[ks] * z_minus + lib.potential_f[ks] + self.weight * h
 
-    def remaining(self, x: np.ndarray, depth: int) -> np.ndarray:
-        """Lower estimate of the steps still needed, times a typical step cost."""
+    def remaining(self, x: np.ndarray, depth: int) -> np.ndarray | float:
+        """Lower estimate of the steps still needed, times a typical step cost (one
+        number for all ``x`` when the goal is a number of steps alone)."""
         g = self.goal
-        steps = np.full(np.shape(x), np.inf)
-        if g.x is not None:
-            steps = np.ceil(np.maximum(0.0, g.x - x) / self.l_max - 1e-9)
+        if g.x is None:  # the same for every x
+            assert g.steps is not None  # a goal has one or the other (checked in plan)
+            return float(max(0, g.steps - depth)) * self.step_cost
+        steps = np.ceil(np.maximum(0.0, g.x - x) / self.l_max - 1e-9)
         if g.steps is not None:
             steps = np.minimum(steps, max(0, g.steps - depth))
         return steps * self.step_cost
@@ -423,13 +463,15 @@ def _greedy(search: _Search, tree: _Tree, planner: str, max_nodes: int, deadline
 
 def _best_first(search: _Search, tree: _Tree, planner: str, max_nodes: int, deadline: float,
                 z_resolution: float, weight: float) -> tuple[int | None, int, PlanStatus]:
-    """Best-first on ``f = g + h`` with ``h`` chosen by ``planner``."""
-    lib = search.lib
-    viable = lib._cache.setdefault("viable", None)
+    """Best-first on ``f = g + h`` with ``h`` chosen by ``planner``.
+
+    The children of one expansion are kept as a batch sorted by their heap key, and the
+    heap holds the head of each batch: popping a head pushes the next of its batch. The
+    minimum of the heads is the minimum of all children, so nodes come out in the order
+    a heap of every child would give them (the keys are distinct), and a tree node is
+    made only for a child that is popped."""
     vmap = None
     if planner == "best_first_viability":
-        if viable is None:
-            viable = lib._cache["viable"] = viable_speeds(lib)
         try:
             vmap = _terrain_viability(search, PlanStart(tree.x[0], tree.config[0], tree.z[0]),
                                       deadline)
@@ -443,63 +485,171 @@ def _best_first(search: _Search, tree: _Tree, planner: str, max_nodes: int, dead
                             f"lead from the start to the goal, not z = {tree.z[0]:.4g} "
                             f"(terrain-aware backward recursion)")
             return None, 0, PlanStatus.NO_PLAN
-    heap = [(0.0, 0, 0)]
+    heap: list[tuple[float, int, int, int, int]] = [(0.0, 0, 0, -1, 0)]
+    batches: list[_Batch] = []
     best_g = {_key(tree.x[0], tree.config[0], tree.z[0], z_resolution): 0.0}
     expanded, counter = 0, 0
     while heap:
-        _, _, i = heapq.heappop(heap)
+        _, _, _, b, p = heapq.heappop(heap)
+        i = 0
+        if b >= 0:
+            batch = batches[b]
+            if p + 1 < len(batch.f):
+                heapq.heappush(heap, batch.head(b, p + 1))
+            i = batch.node(tree, p)
         stop = _stop(search, tree, i, expanded, max_nodes, deadline)
         if stop is not None:
             return (i if stop is PlanStatus.SUCCESS else None), expanded, stop
         expanded += 1
-        ch = search.children(tree.x[i], tree.h[i], tree.config[i], tree.z[i], vmap)
+        ch = _scored_children(search, tree, i, planner, vmap, weight)
         if ch is None:
             continue
-        ks, xs, hs, zs, zm = ch
-        ends = lib.end[ks]
-        g = tree.g[i] + search.step_costs(ks, tree.z[i])
-        depth = tree.depth[i] + 1
-        keep = np.ones(ks.size, dtype=bool)
-        if planner == "best_first":
-            h = np.zeros(ks.size)
-        elif planner == "best_first_energy":
-            # Energy just before landing, against the nominal gait's at the same height.
-            e_nom = search.e_nominal + search.weight * tree.h[i]
-            h = search.remaining(xs, depth) + search.step_cost * np.abs(
-                search.energy(ks, zm, tree.h[i]) - e_nom) / search.k_scale
-        else:
-            # The terrain's viable sets replace the library's hull as the pruning rule:
-            # they are exact up to the goal, where the hull would still ask for a future.
-            assert vmap is not None and viable is not None  # set above for this planner
-            h, _ = _viability(search, viable, ks, xs, hs, zs, zm, depth)
-            keep = vmap.contains(xs, ends, zs)
-        for j in np.flatnonzero(keep):
-            key = _key(xs[j], ends[j], zs[j], z_resolution)
-            if best_g.get(key, math.inf) <= g[j]:
-                continue
-            best_g[key] = float(g[j])
-            n = tree.add(i, int(ks[j]), float(xs[j]), float(hs[j]), int(ends[j]),
-                         float(zs[j]), float(zm[j]), float(g[j]), depth)
-            counter += 1
-            heapq.heappush(heap, (float(g[j] + weight * h[j]), -depth * 1_000_000 + counter, n))
+        ends, xs, zs, g = ch[1], ch[2], ch[4], ch[6]
+        kept = _new_best(best_g, xs, ends, zs, g, z_resolution)
+        if not kept:
+            continue
+        batch = _Batch.of(i, tree.depth[i] + 1, counter, kept, ch)
+        counter += len(kept)
+        batches.append(batch)
+        heapq.heappush(heap, batch.head(len(batches) - 1, 0))
     return None, expanded, PlanStatus.NO_PLAN
 
 
-def _viability(search: _Search, viable: np.ndarray, ks, xs, hs, zs, zm, depth
-               ) -> tuple[np.ndarray, np.ndarray]:
-    """The improved heuristic: prune speeds outside the configuration's viable hull,
-    prefer the middle of it, and charge for energy the terrain ahead will demand."""
+def _scored_children(search: _Search, tree: _Tree, i: int, planner: str,
+                     vmap: ViabilityMap | None, weight: float):
+    """The children of node ``i`` that the planner keeps, with their priorities:
+    ``(k, end, x, h, z⁺, z⁻, g, f)`` arrays in ascending ``k``, or None."""
     lib = search.lib
-    lo, hi = viable[lib.end[ks], 0], viable[lib.end[ks], 1]
-    keep = (zs >= lo) & (zs <= hi)
-    width = np.where(np.isfinite(hi - lo) & (hi > lo), hi - lo, 1.0)
-    margin = np.clip(np.minimum(zs - lo, hi - zs) / width, 0.0, 0.5)
-    ahead = search.ahead
-    climb = np.max(search.terrain.height(xs[:, None] + ahead[None, :]), axis=1) - hs
-    kinetic = lib.kinetic_f[ks] * zm
-    short = np.maximum(0.0, search.weight * climb - kinetic) / search.k_scale
-    h = search.remaining(xs, depth) + search.step_cost * ((1.0 - 2.0 * margin) + short)
-    return h, keep
+    x, z, depth = tree.x[i], tree.z[i], tree.depth[i] + 1
+    at = None if vmap is None else vmap.index(x)
+    if at is not None and vmap is not None and vmap.moves[at] is not None:
+        return _viable_children(search, tree, i, vmap, at, weight)
+    ch = search.children(x, tree.h[i], tree.config[i], z)
+    if ch is None:
+        return None
+    ks, xs, hs, zs, zm = ch
+    ends = lib.end[ks]
+    g = tree.g[i] + search.step_costs(ks, z)
+    if planner == "best_first":
+        h = np.zeros(ks.size)
+    elif planner == "best_first_energy":
+        # Energy just before landing, against the nominal gait's at the same height.
+        e_nom = search.e_nominal + search.weight * tree.h[i]
+        h = search.remaining(xs, depth) + search.step_cost * np.abs(
+            search.energy(ks, zm, tree.h[i]) - e_nom) / search.k_scale
+    else:
+        # Off the map's lattice (or past its target): the same heuristic and pruning,
+        # on children checked here.
+        assert vmap is not None  # set by the caller for this planner
+        top = search.highest_ahead(xs)
+        _, _, _, _, _, kin, lo, hi, width = search.columns()[:, ks]
+        h = _viability(search, lo, hi, width, kin, xs, hs, zs, zm, depth, top)
+        keep = vmap.contains(xs, ends, zs)
+        ks, ends, xs, hs, zs, zm, g, h = (v[keep] for v in (ks, ends, xs, hs, zs, zm, g, h))
+    return ks, ends, xs, hs, zs, zm, g, g + weight * h
+
+
+def _viable_children(search: _Search, tree: _Tree, i: int, vmap: ViabilityMap, at: int,
+                     weight: float):
+    """:func:`_scored_children` of the viability planner on the map's foothold ``at``:
+    the map's moves cut to the speed. The terrain's viable sets replace the library's
+    hull as the pruning rule: they are exact up to the goal, where the hull would still
+    ask for a future."""
+    x, h, z, depth = tree.x[i], tree.h[i], tree.z[i], tree.depth[i] + 1
+    t = search.map_moves(vmap, at, tree.config[i])
+    (ks, ends, spot, z_lo, z_hi, length, height, gamma, psi, d2, kin, lo, hi, width,
+     beyond) = range(15)
+    zm = t[gamma] * z + t[psi]    # the step map: StepMap.pre_impact, then δ²
+    zs = t[d2] * zm
+    # ViabilityMap.contains on the landings, whose lattice footholds are known.
+    m = MAX_INTERVALS
+    zz = zs[:, None]
+    slack = 1e-12 * np.abs(zz)
+    inside = (zz + slack >= t[beyond + 1:beyond + 1 + m].T) & (
+        zz <= t[beyond + 1 + m:].T + slack)
+    keep = (np.any(inside, axis=1) | (t[beyond] > 0)) & (t[z_lo] <= z) & (z <= t[z_hi])
+    if not keep.all():
+        t, zm, zs = t[:, keep], zm[keep], zs[keep]
+    if zs.size == 0:
+        return None
+    xs, hs = x + t[length], h + t[height]
+    g = tree.g[i] + search.step_costs(t[ks], z)
+    top = search.highest_ahead(x + search.spot_lengths)[t[spot].astype(np.intp)]
+    f = g + weight * _viability(search, t[lo], t[hi], t[width], t[kin], xs, hs, zs, zm,
+                                depth, top)
+    return t[ks], t[ends], xs, hs, zs, zm, g, f
+
+
+def _new_best(best_g: dict, xs: np.ndarray, ends: np.ndarray, zs: np.ndarray, g: np.ndarray,
+              z_resolution: float) -> list[int]:
+    """Indices of the children whose cost beats every earlier node merged with them
+    (:func:`_key`), in order, recording their costs."""
+    kept = []
+    inf, log = math.inf, math.log
+    for j, (x, c, z, cost) in enumerate(zip(xs.tolist(), ends.tolist(), zs.tolist(),
+                                            g.tolist(), strict=True)):
+        key = (round(x * 1e4), c, round(log(z) / z_resolution))  # _key, unrolled
+        if best_g.get(key, inf) <= cost:
+            continue
+        best_g[key] = cost
+        kept.append(j)
+    return kept
+
+
+@dataclass(frozen=True, eq=False)
+class _Batch:
+    """The children of one expansion that entered the open list, sorted by heap key
+    ``(f, tie, counter)``; ``rows`` index the arrays of :func:`_scored_children`."""
+
+    parent: int
+    depth: int
+    rows: list[int]
+    f: list[float]
+    tie: list[int]
+    counter: list[int]
+    children: tuple
+
+    @classmethod
+    def of(cls, parent: int, depth: int, counter: int, kept: list[int], children: tuple
+           ) -> _Batch:
+        f = children[7].tolist()
+        order = sorted(range(len(kept)), key=lambda r: f[kept[r]])  # stable: ties in f
+        count = [counter + 1 + r for r in order]   # the counters a push per child gives
+        return cls(parent, depth, [kept[r] for r in order], [f[kept[r]] for r in order],
+                   [c - depth * 1_000_000 for c in count], count, children)
+
+    def head(self, batch: int, p: int) -> tuple[float, int, int, int, int]:
+        return self.f[p], self.tie[p], self.counter[p], batch, p
+
+    def node(self, tree: _Tree, p: int) -> int:
+        ks, ends, xs, hs, zs, zm, g, _ = self.children
+        r = self.rows[p]
+        return tree.add(self.parent, int(ks[r]), float(xs[r]), float(hs[r]), int(ends[r]),
+                        float(zs[r]), float(zm[r]), float(g[r]), self.depth)
+
+
+def _viability(search: _Search, lo: np.ndarray, hi: np.ndarray, width: np.ndarray,
+               kinetic_f: np.ndarray, xs: np.ndarray, hs: np.ndarray, zs: np.ndarray,
+               zm: np.ndarray, depth: int, top: np.ndarray) -> np.ndarray:
+    """The improved heuristic: prefer speeds in the middle of the end configuration's
+    viable hull ``[lo, hi]`` (of ``width``), and charge for energy the terrain ahead
+    will demand (``top``: the highest ground over :attr:`_Search.ahead` from each
+    landing ``xs``)."""
+    margin = np.minimum(np.maximum(np.minimum(zs - lo, hi - zs) / width, 0.0), 0.5)
+    kinetic = kinetic_f * zm
+    short = np.maximum(0.0, search.weight * (top - hs) - kinetic) / search.k_scale
+    return search.remaining(xs, depth) + search.step_cost * ((1.0 - 2.0 * margin) + short)
+
+
+def _library_viable(lib: PrimitiveLibrary) -> np.ndarray:
+    """:func:`viable_speeds` of the library, computed once."""
+    if lib._cache.get("viable") is None:
+        lib._cache["viable"] = viable_speeds(lib)
+    return lib._cache["viable"]
+
+
+#: Entries a map's memo may hold; past it, it starts again empty.
+_MEMO_SIZE = 200_000
 
 
 def _result(search: _Search, tree: _Tree, found: int | None, expanded: int,

@@ -26,7 +26,7 @@ from __future__ import annotations
 
 import math
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
@@ -55,6 +55,9 @@ class ViabilityMap:
         moves: per position, the primitives with a valid foothold and swing from it that
             land on a node with a non-empty set (ascending ids; the planner's children
             are these, cut to the entry speed), or None beyond the target.
+        memo: what planners derive from the map and keep with it (the moves of a
+            foothold by configuration, with the sets they land in), so that the replans
+            of one walk do not derive it again.
     """
 
     positions: np.ndarray
@@ -62,6 +65,7 @@ class ViabilityMap:
     target: float
     exact: bool
     moves: tuple[np.ndarray | None, ...]
+    memo: dict = field(default_factory=dict, repr=False, compare=False)
 
     def index(self, x: float) -> int | None:
         """Lattice index of foothold ``x``, or None if ``x`` is not on the lattice."""
@@ -84,14 +88,20 @@ class ViabilityMap:
         off the lattice."""
         x, a, z = np.broadcast_arrays(np.asarray(x, float), np.asarray(configuration, int),
                                       np.asarray(z, float))
+        i, on, beyond = self.lookup(x)
+        s = self.sets[i, a]                                   # (..., M, 2)
+        slack = 1e-12 * np.abs(z[..., None])
+        inside = (s[..., 0] <= z[..., None] + slack) & (z[..., None] <= s[..., 1] + slack)
+        return (on & np.any(inside, axis=-1)) | beyond
+
+    def lookup(self, x: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """For footholds ``x``: the nearest lattice index at or above, whether ``x`` is on
+        the lattice there, and whether it is at or beyond the target."""
         i = np.searchsorted(self.positions, x - _QUANTUM)
         on = i < self.positions.size
         i = np.minimum(i, self.positions.size - 1)
         on &= np.abs(self.positions[i] - x) <= _QUANTUM
-        s = self.sets[i, a]                                   # (..., M, 2)
-        slack = 1e-12 * np.abs(z[..., None])
-        inside = (s[..., 0] <= z[..., None] + slack) & (z[..., None] <= s[..., 1] + slack)
-        return (on & np.any(inside, axis=-1)) | (x >= self.target - 1e-9)
+        return i, on, x >= self.target - 1e-9
 
 
 def _lattice(start: float, target: float, lengths: np.ndarray) -> np.ndarray:
