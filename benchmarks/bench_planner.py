@@ -15,7 +15,7 @@ spent once per terrain and goal, with the compiled kernels (wall time, and its C
 the machine may be shared), against the numpy path
 (``compiled=False``, the same map) timed on the same courses in the same run;
 ``best_first_viability`` is timed with the map built (first plan, time limit 10 s) and
-reused (a replan, 1 s).
+reused (a replan, 1 s), in wall and CPU time.
 
 Then the library generation time on all cores against one process (the baseline, same
 run), and the receding-horizon success rate in the full simulation.
@@ -84,12 +84,20 @@ def _target(start: PlanStart, goal: Goal, lib) -> float:
     return start.x + goal.steps * float(lib.configurations[:, 0].min())
 
 
-def _row(name, cname, gname, planner, runs, n):
+def _row(name, cname, gname, planner, runs, n, cpu=None):
     ms = np.array([r.wall_time for r in runs]) * 1e3
     ok = sum(r.ok for r in runs)
+    extra = "" if cpu is None else (f"  (CPU p50 {np.median(cpu) * 1e3:.1f} ms, "
+                                    f"p95 {np.percentile(cpu, 95) * 1e3:.1f} ms)")
     print(f"{name:40s} {cname:8s} {gname:9s} {planner:28s} {ok:4d}/{n:<3d} "
           f"{np.median(ms):8.1f} {np.percentile(ms, 95):8.1f} "
-          f"{int(np.median([r.nodes_expanded for r in runs])):7d}", flush=True)
+          f"{int(np.median([r.nodes_expanded for r in runs])):7d}{extra}", flush=True)
+
+
+def _timed(*args, **kwargs):
+    """A plan and the CPU seconds it took (the machine may be shared)."""
+    c0 = time.process_time()
+    return plan(*args, **kwargs), time.process_time() - c0
 
 
 def chosen(only: str | None) -> dict[str, LibrarySpec]:
@@ -129,10 +137,11 @@ def planner_table(n_courses: int, only: str | None) -> None:
                     if p == "best_first_viability":
                         first, again = [], []
                         for t in terrains:
-                            first.append(plan(lib, t, start, goal, planner=p, time_limit=10.0))
-                            again.append(plan(lib, t, start, goal, planner=p, time_limit=1.0))
-                        _row(name, cname, gname, p + " (first)", first, n_courses)
-                        _row(name, cname, gname, p + " (replan)", again, n_courses)
+                            first.append(_timed(lib, t, start, goal, planner=p, time_limit=10.0))
+                            again.append(_timed(lib, t, start, goal, planner=p, time_limit=1.0))
+                        for label, runs in ((" (first)", first), (" (replan)", again)):
+                            _row(name, cname, gname, p + label, [r for r, _ in runs],
+                                 n_courses, cpu=[c for _, c in runs])
                         continue
                     runs = [plan(lib, t, start, goal, planner=p, time_limit=1.0)
                             for t in terrains]

@@ -254,6 +254,15 @@ class PrimitiveLibrary:
             return math.inf
         return _simpson(1.0 / np.sqrt(zz), self.theta_table[k])
 
+    def step_times(self, ks: np.ndarray, zs: np.ndarray) -> np.ndarray:
+        """:meth:`step_time` of each pair ``(ks[i], zs[i])`` at once (the same sums in the
+        same order, so the same floats) [s]."""
+        ks, zs = np.asarray(ks, dtype=int), np.asarray(zs, dtype=float)
+        zz = self.gamma_table[ks] * zs[:, None] + self.psi_table[ks]
+        with np.errstate(invalid="ignore", divide="ignore"):
+            t = _simpson_rows(1.0 / np.sqrt(zz), self.theta_table[ks])
+        return np.where(np.any(zz <= 0, axis=1), math.inf, t)
+
     def effort(self, k: int, z: float) -> float:
         """``∫ u² dt = ∫ u(θ, Z)² / sqrt(Z) dθ`` along the step [N²·m²·s]."""
         zz = self.gamma_table[k] * z + self.psi_table[k]
@@ -358,6 +367,13 @@ def _summary(model: CompassGait | Walker) -> str:
 def _simpson(f: np.ndarray, x: np.ndarray) -> float:
     h = (x[-1] - x[0]) / (x.size - 1)
     return float(h / 3.0 * (f[0] + f[-1] + 4.0 * f[1:-1:2].sum() + 2.0 * f[2:-1:2].sum()))
+
+
+def _simpson_rows(f: np.ndarray, x: np.ndarray) -> np.ndarray:
+    """:func:`_simpson` of each row of ``f`` over the same row of ``x``."""
+    h = (x[:, -1] - x[:, 0]) / (x.shape[1] - 1)
+    return h / 3.0 * (f[:, 0] + f[:, -1] + 4.0 * f[:, 1:-1:2].sum(axis=1)
+                      + 2.0 * f[:, 2:-1:2].sum(axis=1))
 
 
 # -- building ----------------------------------------------------------------------------

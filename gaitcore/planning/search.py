@@ -667,7 +667,7 @@ def _result(search: _Search, tree: _Tree, found: int | None, expanded: int,
     zm = np.array([tree.z_minus[i] for i in path])
     energy = (lib.kinetic_f[ks] * zm + lib.potential_f[ks]
               + search.weight * feet[:-1, 1]) if ks.size else np.empty(0)
-    times = np.array([lib.step_time(int(k), float(z)) for k, z in zip(ks, entry, strict=True)])
+    times = lib.step_times(ks, entry) if ks.size else np.empty(0)
     maps = [lib.step_map(int(k)) for k in ks]
     interval = sequence_interval(maps) if maps else (math.nan, math.nan)
     messages = {

@@ -107,3 +107,18 @@ def test_bad_specs_raise(kwargs, words):
 def test_unreachable_configurations_are_rejected():
     with pytest.raises(ValueError, match="beyond the reach"):
         build_library(MODEL, LibrarySpec(step_lengths=(2.5,), height_changes=(0.0,)), workers=1)
+
+
+def test_step_times_at_once_are_step_time_bit_for_bit(library):
+    """The plan's step times come from one call over all its steps: the same Simpson sums
+    in the same order as one step at a time, so equal floats, and ∞ where the speed
+    would not be real on the way (Γ Z + Ψ ≤ 0 somewhere: here Z < 0, so at the start,
+    where Γ = 1 and Ψ = 0)."""
+    rng = np.random.default_rng(7)
+    ks = np.flatnonzero(library.feasible & np.isfinite(library.z_hi))
+    ks = rng.choice(ks, 300)
+    zs = library.z_lo[ks] + rng.random(ks.size) * (library.z_hi[ks] - library.z_lo[ks])
+    zs[:5] = -1.0
+    one = np.array([library.step_time(int(k), float(z)) for k, z in zip(ks, zs, strict=True)])
+    np.testing.assert_array_equal(library.step_times(ks, zs), one)
+    assert np.isinf(one[:5]).all() and np.isfinite(one[5:]).all()

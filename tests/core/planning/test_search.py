@@ -1,5 +1,6 @@
 """Planners: every plan is feasible by an independent check, and the closed form behaves."""
 
+import heapq
 import math
 
 import numpy as np
@@ -177,3 +178,100 @@ def test_time_and_effort_costs_add_up(library, cost):
     f = library.step_time if cost == "time" else library.effort
     assert p.cost == pytest.approx(sum(f(int(k), z) for k, z in zip(p.primitives, p.z_plus,
                                                                     strict=True)))
+
+
+def reference_best_first(library, terrain, start, goal, planner, weight=2.0, resolution=0.01):
+    """The best-first search as first written, to hold the planner to: every child a
+    node pushed on one heap, each child's heuristic, terrain ahead and viability looked
+    up on its own. Returns the primitives of the plan and the nodes expanded."""
+    from gaitcore.planning.search import _Search, _terrain_viability
+
+    lib = library
+    search = _Search(lib, terrain, RULES, "steps", goal)
+    vmap = viable = None
+    if planner == "best_first_viability":
+        vmap = _terrain_viability(search, start, math.inf)
+        viable = viable_speeds(lib)
+        if not vmap.contains(start.x, start.configuration, start.z):
+            return None, 0  # proved: no plan
+    nodes = [(-1, -1, start.x, float(terrain.height(start.x)), start.configuration, start.z,
+              0.0, 0)]
+    heap, counter, expanded = [(0.0, 0, 0)], 0, 0
+    best = {(round(start.x * 1e4), start.configuration, round(math.log(start.z) / resolution)):
+            0.0}
+    while heap:
+        _, _, n = heapq.heappop(heap)
+        _, _, x, h, c, z, g, depth = nodes[n]
+        if search.reached(x, depth):
+            ks = []
+            while n > 0:
+                ks.append(nodes[n][1])
+                n = nodes[n][0]
+            return ks[::-1], expanded
+        expanded += 1
+        i = None if vmap is None else vmap.index(x)
+        if i is not None and vmap.moves[i] is not None:
+            moves = vmap.moves[i]
+            ks = moves[(lib.start[moves] == c) & (lib.z_lo[moves] <= z) & (z <= lib.z_hi[moves])]
+        else:
+            ks = lib.feasible_from(c, z)
+            e = lib.end[ks]
+            ks = ks[search.footholds.valid(ks, x, h, x + search.lengths[e], h + search.heights[e])]
+        ends = lib.end[ks]
+        xs, hs = x + search.lengths[ends], h + search.heights[ends]
+        zm = lib.gamma_f[ks] * z + lib.psi_f[ks]
+        zs = lib.delta[ends] ** 2 * zm
+        keep = np.ones(ks.size, dtype=bool)
+        steps_left = np.full(ks.size, np.inf)
+        if goal.x is not None:
+            steps_left = np.ceil(np.maximum(0.0, goal.x - xs) / search.l_max - 1e-9)
+        if goal.steps is not None:
+            steps_left = np.minimum(steps_left, max(0, goal.steps - depth - 1))
+        left = steps_left * search.step_cost
+        if planner == "best_first":
+            hh = np.zeros(ks.size)
+        elif planner == "best_first_energy":
+            e_now = lib.kinetic_f[ks] * zm + lib.potential_f[ks] + search.weight * h
+            e_nom = search.e_nominal + search.weight * h
+            hh = left + search.step_cost * np.abs(e_now - e_nom) / search.k_scale
+        else:
+            lo, hi = viable[ends, 0], viable[ends, 1]
+            width = np.where(np.isfinite(hi - lo) & (hi > lo), hi - lo, 1.0)
+            margin = np.clip(np.minimum(zs - lo, hi - zs) / width, 0.0, 0.5)
+            climb = np.max(terrain.height(xs[:, None] + search.ahead[None, :]), axis=1) - hs
+            short = np.maximum(0.0, search.weight * climb - lib.kinetic_f[ks] * zm)
+            hh = left + search.step_cost * ((1.0 - 2.0 * margin) + short / search.k_scale)
+            keep = vmap.contains(xs, ends, zs)
+        for j in np.flatnonzero(keep):
+            key = (round(xs[j] * 1e4), int(ends[j]), round(math.log(zs[j]) / resolution))
+            if best.get(key, math.inf) <= g + 1.0:
+                continue
+            best[key] = g + 1.0
+            nodes.append((n, int(ks[j]), float(xs[j]), float(hs[j]), int(ends[j]),
+                          float(zs[j]), g + 1.0, depth + 1))
+            counter += 1
+            heapq.heappush(heap, (float(g + 1.0 + weight * hh[j]),
+                                  -(depth + 1) * 1_000_000 + counter, len(nodes) - 1))
+    return None, expanded
+
+
+@pytest.mark.parametrize("planner", [p for p in PLANNERS if p != "greedy"])
+@pytest.mark.parametrize("seed", [0, 1, 2, 3])
+def test_best_first_plans_are_those_of_the_search_as_first_written(library, planner, seed):
+    """Batches of sorted children, the map's moves by configuration and the terrain
+    looked up per distinct foothold change how the search runs, not what it finds: the
+    same primitives and the same number of expansions as one heap of every child,
+    each child's heuristic computed on its own (equal floats, so exact equality). Plain
+    best-first, without a heuristic, is held to a short goal: it expands thousands."""
+    terrain = random_blocks(seed=seed, length=6.0, height_change=(-0.025, 0.025),
+                            height_step=0.025, max_height=0.05)
+    start = PlanStart(-0.9, library.configuration_of(0.3, 0.0), start_speed(library, 0.3))
+    goals = (Goal(steps=5),) if planner == "best_first" else (Goal(x=3.0), Goal(steps=10))
+    for goal in goals:
+        p = plan(library, terrain, start, goal, planner=planner, **BUDGET)
+        ks, expanded = reference_best_first(library, terrain, start, goal, planner)
+        assert p.ok == (ks is not None), p.message
+        assert p.nodes_expanded == expanded
+        if p.ok:
+            assert p.primitives.tolist() == ks
+            check_plan(library, terrain, start, p)

@@ -236,3 +236,20 @@ def test_the_compiled_map_equals_the_numpy_map_exactly(small, planning_library, 
             for a, b in zip(fast.moves, slow.moves, strict=True):
                 assert (a is None and b is None) or np.array_equal(a, b)
             assert np.isfinite(fast.sets).any(), "some foothold must be viable"
+
+
+def test_lookup_agrees_with_index_on_and_off_the_lattice(small):
+    """``lookup`` (the planner's batched half of ``contains``) finds the lattice foothold
+    ``index`` finds, within the 1 µm quantum, and no other: offsets of half a quantum
+    stay on it, of two quanta fall off (each is either clearly in or clearly out)."""
+    terrain = random_blocks(seed=3, length=6.0, height_change=(-0.025, 0.025),
+                            height_step=0.025, max_height=0.025)
+    vmap = viability_map(small, terrain, 0.0, 2.0)
+    for offset in (0.0, 0.5e-6, -0.5e-6, 2e-6, -2e-6):
+        x = vmap.positions + offset
+        i, on, beyond = vmap.lookup(x)
+        for xk, ik, onk, bk in zip(x, i, on, beyond, strict=True):
+            at = vmap.index(float(xk))
+            assert onk == (at is not None) == (abs(offset) < 1e-6)
+            assert not onk or ik == at
+            assert bk == (xk >= vmap.target - 1e-9)
