@@ -36,7 +36,7 @@ import numpy as np
 from gaitcore import CompassGait, LimitCycle, Link, Simulation, Terrain, Walker, to_drake
 from server.api.schemas.dynamics import DynamicsResult, WalkerDynamicsResult
 from server.api.schemas.limit_cycle import LimitCycleResult
-from server.api.schemas.simulate import SimulateResult
+from server.api.schemas.simulate import simulation_json
 from server.api.schemas.terrain_result import TerrainResult
 
 
@@ -251,10 +251,10 @@ def simulation_output(sim: Simulation, model: CompassGait | Walker, terrain: Ter
     """A simulation's result; ``request`` (the request body that asked for it) is kept in
     it so that a downloaded result reproduces the run; ``controller`` is the one that
     ran (an ``HZDController`` adds each step's phase)."""
-    body = SimulateResult.from_core(sim, model, terrain, result_id, request, controller)
     columns = (TRAJECTORY_COLUMNS if isinstance(model, CompassGait)
                else walker_columns(model))
-    return Output("simulation", body.__pydantic_serializer__.to_json(body), columns,
+    return Output("simulation", simulation_json(sim, model, terrain, result_id, request,
+                                                controller), columns,
                   trajectory_table(sim, model), {"status": sim.status.value,
                                                  "message": sim.message,
                                                  "steps": len(sim.steps)},

@@ -11,14 +11,16 @@ used ones past ``max_bytes``. A CSV download is made once from the table
 One thread writes: :meth:`ResultStore.put` hands it a result and waits until its row is
 committed (a job's result: the job is reported done only once it is kept);
 :meth:`ResultStore.put_behind` hands it a result and returns at once (a synchronous
-request's, whose response carries the result itself). The writer takes whatever has
-queued up as one batch: the files, then every row in one transaction. A result waiting
-in the queue is already found: every reader (:meth:`ResultStore.row` and those built on
-it) first waits for the batch that holds it, so a result id is never unknown once its
-response was sent. :meth:`ResultStore.close` writes what is queued (a clean shutdown loses
-nothing); a crash of the server process (``kill -9``) loses the results of the batch
-being written and of those still queued — at most the few milliseconds of synchronous
-responses sent just before it.
+request's, whose response carries the result itself). The writer lets results queue up
+for :data:`LINGER` (less when someone waits for one) and takes them as one batch: the
+files, then every row in one transaction — under load, one commit for many responses
+instead of one each. A result waiting in the queue is already found: every reader
+(:meth:`ResultStore.row` and those built on it) first waits for the batch that holds it
+(and has it written at once), so a result id is never unknown once its response was
+sent. :meth:`ResultStore.close` writes what is queued (a clean shutdown loses nothing); a
+crash of the server process (``kill -9``) loses the results of the batch being written
+and of those still queued — at most the synchronous responses of the last
+:data:`LINGER` seconds or so before it.
 
 A synchronous walk's files are written by the worker process that computed it
 (:func:`written`, asked for by :class:`server.compute.workers.Keep`): the server receives
@@ -74,6 +76,10 @@ SUFFIXES = (".json", ".npz", ".csv", ".viser", ".html")
 
 #: Most results the writer thread takes as one batch (one transaction).
 BATCH = 64
+#: How long the writer lets results queue up before it writes them [s], unless a reader
+#: waits for one of them (or a job's :meth:`ResultStore.put`): one transaction for a dozen
+#: rows costs little more than one for one row (about 1 ms of CPU each on SQLite).
+LINGER = 0.05
 
 #: The 3D view's arrays of a walk (their columns: :func:`server.api.convert.walk_columns`).
 WALK_ARRAYS = ("t", "step", "q", "dq", "energy", "stance_foot")
@@ -291,6 +297,8 @@ class ResultStore:
         self._pending: dict[str, _Write] = {}
         self._wake = threading.Condition()
         self._closing = False
+        #: Set when someone waits for a queued result: the writer stops lingering.
+        self._urgent = False
         self._writer = threading.Thread(
             target=self._write_loop, name="result-store writer", daemon=True
         )
@@ -335,6 +343,7 @@ class ResultStore:
         write = self._submit(result_id, output, owner)
         if write is None:
             return False
+        self._hurry()
         write.done.wait()
         if write.error is not None:
             raise write.error
@@ -363,8 +372,15 @@ class ResultStore:
                 raise StoreClosedError("the result store is closed")
             self._pending[result_id] = write
             self._queue.append(write)
-            self._wake.notify()
+            if len(self._queue) in (1, BATCH):  # the writer waits for a first one or a full batch
+                self._wake.notify()
         return write
+
+    def _hurry(self) -> None:
+        """Someone waits for a queued result: the writer writes what is queued now."""
+        with self._wake:
+            self._urgent = True
+            self._wake.notify()
 
     def _write_loop(self) -> None:
         while True:
@@ -373,6 +389,11 @@ class ResultStore:
                     self._wake.wait()
                 if not self._queue:
                     return
+                until = time.monotonic() + LINGER
+                while (len(self._queue) < BATCH and not self._closing and not self._urgent
+                       and (left := until - time.monotonic()) > 0):
+                    self._wake.wait(left)
+                self._urgent = False
                 batch = [self._queue.popleft() for _ in range(min(BATCH, len(self._queue)))]
             try:
                 self._write(batch)
@@ -420,12 +441,15 @@ class ResultStore:
         """Wait until a queued result ``result_id`` is written (at once if it is not)."""
         write = self._pending.get(result_id)
         if write is not None:
+            self._hurry()
             write.done.wait()
 
     def flush(self) -> None:
         """Wait until every result queued so far is written."""
         with self._wake:
             queued = list(self._pending.values())
+            self._urgent = bool(queued)
+            self._wake.notify()
         for write in queued:
             write.done.wait()
 

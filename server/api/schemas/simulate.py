@@ -16,6 +16,8 @@ from __future__ import annotations
 import math
 from typing import TYPE_CHECKING, Any, Literal
 
+import numpy as np
+import orjson
 from pydantic import BaseModel, Field, model_validator
 
 from gaitcore import (
@@ -39,8 +41,6 @@ from server.api.schemas.common import (
     compass_of,
     is_compass,
     model_out,
-    pair,
-    pairs,
 )
 from server.api.schemas.controller import (
     CONSTRAINT_KINDS,
@@ -236,21 +236,6 @@ class StepOut(BaseModel):
         None, exclude_if=_absent,
         description="hzd controller only: its rate θ̇ = c q̇ at the step's start (θ̇⁺ₖ) [rad/s]")
 
-    @classmethod
-    def from_core(cls, rec: StepRecord, phase: Any = None) -> StepOut:
-        """The step's record; ``phase`` (the step's ``VirtualConstraint``) adds θ, θ̇."""
-        states: dict[str, Any] = {name: getattr(rec, name).tolist() for name in (
-            "q_start", "dq_start", "q_pre", "dq_pre", "q_post", "dq_post")}
-        if phase is not None:
-            states["theta_start"] = float(phase.phase(rec.q_start))
-            states["theta_dot_start"] = float(phase.phase(rec.dq_start))
-        return cls.model_construct(
-            index=int(rec.index), t_start=float(rec.t_start), t_impact=float(rec.t_impact),
-            duration=float(rec.duration), stance_foot=pair(rec.stance_foot),
-            foothold=pair(rec.foothold), step_length=float(rec.step_length),
-            step_dx=float(rec.step_dx), step_dy=float(rec.step_dy),
-            impulse=pair(rec.impulse), **states, energy_lost=float(rec.energy_lost))
-
 
 class FinalState(BaseModel):
     """Where the run stopped (post-impact after a completed step)."""
@@ -333,47 +318,91 @@ class SimulateResult(BaseModel):
         default=None, description="the request that produced this walk (model, controller, "
                                   "start, terrain, steps): POST it again to reproduce the run")
 
-    @classmethod
-    def from_core(cls, sim: Simulation, model: CompassGait | Walker, terrain: Terrain,
-                  result_id: str, request: dict[str, Any] | None = None,
-                  controller: object = None) -> SimulateResult:
-        """A simulation's response, built without validating it again (gaitcore made it;
-        the request was validated at the boundary). ``controller`` (the one that ran)
-        adds each step's phase under an ``HZDController``."""
-        contact: dict[str, Any] = {}
-        if sim.ground_reaction is not None:
-            r = resolved_ground_reaction(sim, terrain)
-            contact = dict(normal_force=r.normal.tolist(),
-                           tangential_force=r.tangential.tolist(),
-                           friction_ratio=[v if math.isfinite(v) else None
-                                           for v in r.ratio.tolist()])
-        compass = isinstance(model, CompassGait)
-        phases: list[Any] = [None] * len(sim.steps)
-        if isinstance(controller, HZDController):
-            cs = controller.constraints
-            phases = [cs[min(k, len(cs) - 1)] for k in range(len(sim.steps))]
-        extra: dict[str, Any]
-        if isinstance(model, CompassGait):
-            extra = {"model": model_out(model)}
-        else:
-            extra = {"model": walker_form(model).model_dump(mode="json"),
-                     "walker": walker_labels(model)}
-        assert sim.torques is not None  # Simulation.__post_init__
-        return cls.model_construct(
-            request=request, result_id=result_id, status=sim.status.value,
-            message=sim.message, ok=bool(sim.ok), **extra,
-            terrain=terrain.to_dict(),
-            steps=[StepOut.from_core(r, p) for r, p in zip(sim.steps, phases, strict=True)],
-            final=FinalState.model_construct(
-                q=sim.q_final.tolist(), dq=sim.dq_final.tolist(),
-                drake_state=(tuple(to_drake(sim.q_final, sim.dq_final).tolist()) if compass
-                             else None),
-                stance_foot=pair(sim.stance_foot_final), t=float(sim.t_final)),
-            trajectory=Trajectory.model_construct(
-                t=sim.t.tolist(), step=sim.step.astype(int).tolist(), q=sim.q.tolist(),
-                dq=sim.dq.tolist(), torque=sim.torque.tolist(),
-                u=None if compass else sim.torques.tolist(), energy=sim.energy.tolist(),
-                stance_foot=pairs(sim.stance_foot),
-                ground_reaction=(None if sim.ground_reaction is None
-                                 else pairs(sim.ground_reaction)),
-                outputs=None if sim.outputs is None else sim.outputs.tolist(), **contact))
+
+#: What the response body's encoder takes: numpy arrays (and their scalars) as JSON
+#: arrays and numbers, NaN and ±∞ as null — what pydantic's serializer writes for the
+#: same numbers (``ser_json_inf_nan="null"``), without a Python list per row.
+_NUMPY = orjson.OPT_SERIALIZE_NUMPY
+
+
+def _rows(a: np.ndarray, width: int | None = None) -> np.ndarray:
+    """An array as the encoder takes it: float64, C-contiguous, ``(N, width)`` if given."""
+    a = np.ascontiguousarray(a, dtype=float)
+    return a if width is None else a.reshape(-1, width)
+
+
+def _floats(a: np.ndarray) -> list[float]:
+    """A short vector (a state, a point) as floats: cheaper than an array for a few."""
+    return np.asarray(a, dtype=float).tolist()
+
+
+def _step(rec: StepRecord, phase: Any) -> dict[str, Any]:
+    """One :class:`StepOut`, field by field; ``phase`` (the step's
+    ``VirtualConstraint``) adds θ, θ̇."""
+    out: dict[str, Any] = {
+        "index": int(rec.index), "t_start": float(rec.t_start),
+        "t_impact": float(rec.t_impact), "duration": float(rec.duration),
+        "stance_foot": _floats(rec.stance_foot), "foothold": _floats(rec.foothold),
+        "step_length": float(rec.step_length), "step_dx": float(rec.step_dx),
+        "step_dy": float(rec.step_dy),
+        **{name: _floats(getattr(rec, name)) for name in (
+            "q_start", "dq_start", "q_pre", "dq_pre", "q_post", "dq_post")},
+        "impulse": _floats(rec.impulse), "energy_lost": float(rec.energy_lost)}
+    if phase is not None:
+        out["theta_start"] = float(phase.phase(rec.q_start))
+        out["theta_dot_start"] = float(phase.phase(rec.dq_start))
+    return out
+
+
+def _trajectory(sim: Simulation, terrain: Terrain, compass: bool) -> dict[str, Any]:
+    """The :class:`Trajectory` of a walk, field by field, as arrays."""
+    assert sim.torques is not None  # Simulation.__post_init__
+    contact: dict[str, Any] = {"normal_force": None, "tangential_force": None,
+                               "friction_ratio": None}
+    if sim.ground_reaction is not None:
+        r = resolved_ground_reaction(sim, terrain)
+        # |F_t| / F_n is NaN where F_n ≤ 0: null, as the field documents.
+        contact = {"normal_force": _rows(r.normal), "tangential_force": _rows(r.tangential),
+                   "friction_ratio": _rows(r.ratio)}
+    out: dict[str, Any] = {
+        "t": _rows(sim.t), "step": np.ascontiguousarray(sim.step, dtype=np.int64),
+        "q": _rows(sim.q), "dq": _rows(sim.dq), "torque": _rows(sim.torque)}
+    if not compass:
+        out["u"] = _rows(sim.torques)
+    out |= {"energy": _rows(sim.energy), "stance_foot": _rows(sim.stance_foot, 2),
+            "ground_reaction": (None if sim.ground_reaction is None
+                                else _rows(sim.ground_reaction, 2)),
+            **contact, "outputs": None if sim.outputs is None else _rows(sim.outputs)}
+    return out
+
+
+def simulation_json(sim: Simulation, model: CompassGait | Walker, terrain: Terrain,
+                    result_id: str, request: dict[str, Any] | None = None,
+                    controller: object = None) -> bytes:
+    """A simulation's response body, the JSON of a :class:`SimulateResult` (its fields in
+    their order, those absent for a compass gait left out), encoded straight from the
+    walk's arrays: gaitcore made them and the request was validated at the boundary, so
+    nothing is validated again, and no number becomes a Python object on the way.
+    ``controller`` (the one that ran) adds each step's phase under an ``HZDController``."""
+    compass = isinstance(model, CompassGait)
+    phases: list[Any] = [None] * len(sim.steps)
+    if isinstance(controller, HZDController):
+        cs = controller.constraints
+        phases = [cs[min(k, len(cs) - 1)] for k in range(len(sim.steps))]
+    body: dict[str, Any] = {"result_id": result_id, "status": sim.status.value,
+                            "message": sim.message, "ok": bool(sim.ok)}
+    if isinstance(model, CompassGait):
+        body["model"] = model_out(model).model_dump(mode="json")
+    else:
+        body["model"] = walker_form(model).model_dump(mode="json")
+        body["walker"] = walker_labels(model).model_dump(mode="json")
+    body |= {
+        "terrain": terrain.to_dict(),
+        "steps": [_step(r, p) for r, p in zip(sim.steps, phases, strict=True)],
+        "final": {"q": _rows(sim.q_final), "dq": _rows(sim.dq_final),
+                  "drake_state": (_rows(to_drake(sim.q_final, sim.dq_final)) if compass
+                                  else None),
+                  "stance_foot": _rows(sim.stance_foot_final), "t": float(sim.t_final)},
+        "trajectory": _trajectory(sim, terrain, compass),
+        "request": request}
+    return orjson.dumps(body, option=_NUMPY)
