@@ -373,9 +373,9 @@ class WorkerPool:
                     stop: asyncio.Event | None) -> Any:
         """``worker.call``, or, once ``stop`` is set, :class:`TaskStoppedError` with the
         partial result of a stoppable task (None: the worker must be replaced)."""
+        if stop is None:  # no task of its own to race against: one fewer per request
+            return await worker.call(name, args, on_progress)
         call = asyncio.ensure_future(worker.call(name, args, on_progress))
-        if stop is None:
-            return await call
         asked = asyncio.ensure_future(stop.wait())
         try:
             await asyncio.wait({call, asked}, return_when=asyncio.FIRST_COMPLETED)
