@@ -390,8 +390,12 @@ class ResultStore:
                 if not self._queue:
                     return
                 until = time.monotonic() + LINGER
-                while (len(self._queue) < BATCH and not self._closing and not self._urgent
-                       and (left := until - time.monotonic()) > 0):
+                while (
+                    len(self._queue) < BATCH
+                    and not self._closing
+                    and not self._urgent
+                    and (left := until - time.monotonic()) > 0
+                ):
                     self._wake.wait(left)
                 self._urgent = False
                 batch = [self._queue.popleft() for _ in range(min(BATCH, len(self._queue)))]
