@@ -11,16 +11,17 @@ used ones past ``max_bytes``. A CSV download is made once from the table
 One thread writes: :meth:`ResultStore.put` hands it a result and waits until its row is
 committed (a job's result: the job is reported done only once it is kept);
 :meth:`ResultStore.put_behind` hands it a result and returns at once (a synchronous
-request's, whose response carries the result itself). The writer lets results queue up
-for :data:`LINGER` (less when someone waits for one) and takes them as one batch: the
-files, then every row in one transaction — under load, one commit for many responses
-instead of one each. A result waiting in the queue is already found: every reader
+request's, whose response carries the result itself). The writer takes every result
+queued while it wrote the last batch as one batch (a group commit): the files, then every
+row in one transaction — under load, one commit for several responses instead of one
+each; it never waits for more to come (:data:`LINGER` is 0: waiting would widen what a
+crash loses). A result waiting in the queue is already found: every reader
 (:meth:`ResultStore.row` and those built on it) first waits for the batch that holds it
 (and has it written at once), so a result id is never unknown once its response was
 sent. :meth:`ResultStore.close` writes what is queued (a clean shutdown loses nothing); a
 crash of the server process (``kill -9``) loses the results of the batch being written
-and of those still queued — at most the synchronous responses of the last
-:data:`LINGER` seconds or so before it.
+and of those still queued — the synchronous responses of the last commit's time (about a
+millisecond) before it.
 
 A synchronous walk's files are written by the worker process that computed it
 (:func:`written`, asked for by :class:`server.compute.workers.Keep`): the server receives
@@ -76,10 +77,12 @@ SUFFIXES = (".json", ".npz", ".csv", ".viser", ".html")
 
 #: Most results the writer thread takes as one batch (one transaction).
 BATCH = 64
-#: How long the writer lets results queue up before it writes them [s], unless a reader
-#: waits for one of them (or a job's :meth:`ResultStore.put`): one transaction for a dozen
-#: rows costs little more than one for one row (about 1 ms of CPU each on SQLite).
-LINGER = 0.05
+#: How long the writer would let results queue up before it writes them [s], unless a
+#: reader waits for one of them (or a job's :meth:`ResultStore.put`). One transaction for a
+#: dozen rows costs little more than one for one row (about 1 ms of CPU each on SQLite),
+#: but every millisecond waited is one more millisecond of responses a crash of the
+#: server would lose: 0, only what queued while the last batch was written is batched.
+LINGER = 0.0
 
 #: The 3D view's arrays of a walk (their columns: :func:`server.api.convert.walk_columns`).
 WALK_ARRAYS = ("t", "step", "q", "dq", "energy", "stance_foot")
