@@ -250,7 +250,8 @@ class JobManager:
         :data:`INSTANCE_TIMEOUT`) and mark their queued and running jobs interrupted."""
         now = time.time()
         with self.engine.begin() as conn:
-            rows = conn.execute(select(instances.c.id, instances.c.heartbeat_at)).all()
+            rows = [(str(r.id), float(r.heartbeat_at))
+                    for r in conn.execute(select(instances.c.id, instances.c.heartbeat_at))]
             gone = [i for i, beat in rows if i != self.instance
                     and (beat < now - INSTANCE_TIMEOUT or instance_gone(i))]
             if gone:
