@@ -12,6 +12,7 @@ from typing import Annotated, Any
 from fastapi import Depends, HTTPException, Request
 from sqlalchemy.engine import Engine
 
+from gaitcore.model.walker import Walker
 from server.api.access import (
     current_owner,
     disconnected,
@@ -151,6 +152,16 @@ class Services:
                                     headers={"Retry-After": "5"}) from None
             log.info("client went away: stopped its %s computation", task)
             raise
+
+    async def walker(self, spec: Any) -> Walker:
+        """The walker of a request's ``model`` (a preset, links or a URDF document), built
+        in a worker: a URDF document is parsed there, never in the event loop. What
+        gaitcore rejects is a 422 at ``model`` naming the element."""
+        try:
+            walker: Walker = await self.compute("build_walker", spec)
+        except InputError as exc:
+            raise InputError(exc.message, ("body", "model")) from exc
+        return walker
 
     async def _gone(self) -> None:
         """Return when the client disconnects or the server starts shutting down."""

@@ -1,7 +1,7 @@
 """POST /api/dynamics: M, C, G, accelerations and energies at one state, of any walker.
 
 A general walker (a preset, links, a URDF document) is built in a worker process, never
-in the event loop (:func:`~server.api.routes.libraries.walker_of`): a large URDF cannot
+in the event loop (:meth:`~server.services.Services.walker`): a large URDF cannot
 stall the server; the equations at one state are then cheap.
 """
 
@@ -14,7 +14,6 @@ from fastapi import APIRouter, Body
 
 from server.api.convert import dynamics_result, walker_dynamics_result
 from server.api.errors import InputError, core_input, error_responses
-from server.api.routes.libraries import walker_of
 from server.api.schemas.common import DrakeState, compass_of
 from server.api.schemas.dynamics import DynamicsRequest, DynamicsResult, WalkerDynamicsResult
 from server.services import Services, ServicesDep
@@ -39,7 +38,7 @@ EXAMPLES = {
 
 
 async def _general(body: DynamicsRequest, services: Services) -> WalkerDynamicsResult:
-    walker = await walker_of(services, body.model)
+    walker = await services.walker(body.model)
     if isinstance(body.state, DrakeState):
         raise InputError(f"Drake's angles are the compass gait's: give walker "
                          f"{walker.name!r}'s state as its own {walker.n} coordinates "

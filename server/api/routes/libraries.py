@@ -20,7 +20,6 @@ from server.api.schemas.library import (
     LibraryInfo,
     LibraryRequest,
 )
-from server.api.schemas.walker import WalkerSpec
 from server.compute.estimates import library_job, require_fits
 from server.services import Services, ServicesDep
 from server.state.libraries import LibraryEntry, describe
@@ -79,16 +78,6 @@ async def get_library(library_id: str, services: ServicesDep,
     return Response(body, media_type="application/json")
 
 
-async def walker_of(services: Services, spec: WalkerSpec) -> Walker:
-    """The walker of a spec, built in a worker (a URDF document is parsed there, never in
-    the event loop); what gaitcore rejects is a 422 at ``model`` naming the element."""
-    try:
-        walker: Walker = await services.compute("build_walker", spec)
-    except InputError as exc:
-        raise InputError(exc.message, ("body", "model")) from exc
-    return walker
-
-
 def _check_reach(model: CompassGait, spec: LibrarySpec) -> None:
     for i, (length, height) in enumerate(spec.configurations):
         if math.hypot(length, height) >= 2 * model.leg_length:
@@ -126,7 +115,7 @@ async def build(body: Annotated[LibraryRequest, Body(openapi_examples=EXAMPLES)]
         model = compass
         field, shrink = "spec", "use fewer configurations or shapes, a coarser grid"
     else:
-        walker = await walker_of(services, body.model)
+        walker = await services.walker(body.model)
         if walker.mirror is None:
             raise InputError(f"walker {walker.name!r} has no mirror data: a foot strike "
                              "cannot relabel it, so it cannot walk a library's steps",
