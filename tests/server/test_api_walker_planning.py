@@ -35,6 +35,7 @@ from gaitcore.planning.library import describe_walker
 from gaitcore.planning.walker_library import GaitLibrarySpec
 from gaitcore.vhc.optimize import GaitLimits
 from server.api.convert import csv_header, walker_columns
+from server.api.schemas.library import GaitLibrarySpecBody, GaitLibrarySpecOut
 from server.settings import Settings
 from server.viz.viewer import stored_walk
 from tests.job_events import events
@@ -282,11 +283,53 @@ def test_a_library_with_another_walker_is_422_naming_the_librarys(client, librar
                  "swing_foot": {"link": 1, "x": 1.0, "y": 0.0}}}}, "body.model",
      "no mirror data"),
     ({"model": "walker9"}, "body.model", "Input should be 'seed', 'goswami'"),
+    ({"model": "rabbit", "walker_spec": {"shapes": [[1.0, 1.5]]}}, "body.walker_spec",
+     "shapes[0]: a torso lean lies in [-1.0, 1.0] rad"),
+    ({"model": "rabbit", "walker_spec": {"shapes": [[1.0, 0.1, 0.2]]}},
+     "body.walker_spec.shapes", "at most 2 items"),
+    ({"model": "rabbit", "walker_spec": {"elevation": 5}}, "body.walker_spec",
+     "at most 9, got 10"),
+    ({"model": "rabbit", "walker_spec": {"smooth_ends": ["end", "end"]}}, "body.walker_spec",
+     "once each"),
+    ({"model": "rabbit", "walker_spec": {"smooth_ends": ["start", "end"]}}, "body.walker_spec",
+     "raise elevation"),
+    ({"model": "rabbit", "walker_spec": {"smooth_ends": ["middle"]}},
+     "body.walker_spec.smooth_ends", "'start' or 'end'"),
+    ({"model": "rabbit", "walker_spec": {"stance_rate": 1.0}}, "body.walker_spec.stance_rate",
+     "less than 1"),
+    ({"model": "rabbit", "walker_spec": {"hip_drop": -0.1}}, "body.walker_spec.hip_drop",
+     "greater than or equal to 0"),
 ])
 def test_bad_walker_library_requests_are_422(client, body, field, text):
     r = client.post("/api/libraries", json=body)
     assert r.status_code == 422, r.text
     assert r.json()["message"].startswith(field) and text in r.json()["message"]
+
+
+def test_the_rough_ground_library_is_a_request_body():
+    """A REST user can ask for the rough-ground library of the benchmark: torso leans as
+    (bend, lean) shapes, the hip lowered with a lower foothold, the stance shin kept
+    turning forward, primitives raised to degree 9 and smooth at the impacts. The body
+    builds exactly gaitcore's spec, and the spec's summary reads back as the listing's."""
+    body = {"step_lengths": [0.2, 0.25, 0.3, 0.35, 0.4],
+            "shapes": [[1.0, -0.3], [1.0, -0.15], [1.0, 0.0], [1.0, 0.15]],
+            "hip_drop": 1.0, "torque_limit": 150.0,
+            "limits": {"mu": 0.6, "min_clearance": 0.1, "torque_limit": 150.0},
+            "stance_rate": 0.05, "elevation": 4, "smooth_ends": ["start", "end"]}
+    spec = GaitLibrarySpecBody.model_validate(body).build()
+    assert spec == GaitLibrarySpec(
+        step_lengths=(0.2, 0.25, 0.3, 0.35, 0.4),
+        shapes=((1.0, -0.3), (1.0, -0.15), (1.0, 0.0), (1.0, 0.15)), hip_drop=1.0,
+        torque_limit=150.0, limits=GaitLimits(mu=0.6, min_clearance=0.1, torque_limits=150.0),
+        stance_rate=0.05, elevation=4, smooth_ends=("start", "end"))
+    out = GaitLibrarySpecOut.model_validate(spec.to_dict())
+    assert out.shapes == [(1.0, -0.3), (1.0, -0.15), (1.0, 0.0), (1.0, 0.15)]
+    assert (out.hip_drop, out.stance_rate, out.elevation, out.smooth_ends) == (
+        1.0, 0.05, 4, ["start", "end"])
+    # The default body is gaitcore's default spec, and its summary has the defaults.
+    assert GaitLibrarySpecBody().build() == GaitLibrarySpec()
+    plain = GaitLibrarySpecOut.model_validate(GaitLibrarySpec().to_dict())
+    assert (plain.stance_rate, plain.elevation, plain.smooth_ends) == (None, 0, [])
 
 
 # -- the command line --------------------------------------------------------------------

@@ -48,6 +48,10 @@ LibraryId = Annotated[str, Field(min_length=1, max_length=64, pattern=r"^[A-Za-z
                                  description="a library id from GET /api/libraries")]
 
 StepLength = Annotated[float, Field(gt=0.0, le=2.0, description="[m]")]
+#: A general walker's library shape: a scaling of the optimal gait's inner bend, and a
+#: torso lean [rad].
+Bend = Annotated[float, Field(ge=-5.0, le=5.0)]
+MAX_LEAN = 1.0
 HeightChange = Annotated[float, Field(ge=-1.0, le=1.0, description="[m]")]
 Offset = Annotated[float, Field(ge=-3.0, le=3.0, description="[rad]")]
 
@@ -139,9 +143,12 @@ class GaitLibrarySpecBody(Request):
     height_changes: list[HeightChange] = Field(
         default_factory=lambda: list(GaitLibrarySpec.height_changes), min_length=1,
         max_length=MAX_CONFIGURATIONS, description="strictly increasing [m]")
-    shapes: list[Annotated[float, Field(ge=-5.0, le=5.0)]] = Field(
+    shapes: list[Bend | Two[Bend]] = Field(
         default_factory=lambda: list(GaitLibrarySpec.shapes), min_length=1,
-        max_length=MAX_SHAPES, description="scalings of the optimal gaits' inner bend [–]")
+        max_length=MAX_SHAPES, description="scalings of the optimal gaits' inner bend [–], "
+                                           "or (bend, lean [rad]) pairs: a lean tilts the "
+                                           "torso forward (> 0) or back through the hips' "
+                                           "inner columns")
     speed: float | None = Field(GaitLibrarySpec.speed, gt=0.0, le=5.0,
                                 description="the optimal gaits' speed [m/s]; null: free")
     limits: GaitLimitsBody = Field(default_factory=GaitLimitsBody)
@@ -159,7 +166,20 @@ class GaitLibrarySpecBody(Request):
     min_step_length: float = Field(GaitLibrarySpec.min_step_length, ge=0.0, le=1.0,
                                    description="the guard's minimum step length [m]")
     degree: int = Field(GaitLibrarySpec.degree, ge=4, le=MAX_DEGREE,
-                        description="Bézier degree of every output")
+                        description="Bézier degree of every output of the optimal gaits")
+    hip_drop: float = Field(GaitLibrarySpec.hip_drop, ge=0.0, le=1.0,
+                            description="how much of a lower foothold's drop the landing "
+                                        "posture's hip takes [–]")
+    stance_rate: float | None = Field(GaitLibrarySpec.stance_rate, gt=0.0, lt=1.0,
+                                      description="keep the stance link turning forward "
+                                                  "(the least change of each primitive's "
+                                                  "inner columns); null: as designed")
+    elevation: int = Field(GaitLibrarySpec.elevation, ge=0, le=MAX_DEGREE - 4,
+                           description="raise every primitive exactly by this many Bézier "
+                                       "degrees (degree + elevation ≤ 9)")
+    smooth_ends: list[Literal["start", "end"]] = Field(
+        default_factory=list, max_length=2,
+        description="no output curvature next to the impacts ('start', 'end')")
 
     @model_validator(mode="after")
     def _bounded(self) -> GaitLibrarySpecBody:
@@ -167,12 +187,25 @@ class GaitLibrarySpecBody(Request):
         if n > MAX_CONFIGURATIONS:
             raise ValueError(f"at most {MAX_CONFIGURATIONS} configurations (step_lengths × "
                              f"height_changes), got {n}")
+        for i, v in enumerate(self.shapes):
+            if isinstance(v, list) and not abs(v[1]) <= MAX_LEAN:
+                raise ValueError(f"shapes[{i}]: a torso lean lies in [-{MAX_LEAN}, "
+                                 f"{MAX_LEAN}] rad, got {v[1]}")
+        if self.degree + self.elevation > MAX_DEGREE:
+            raise ValueError(f"degree + elevation is the primitives' Bézier degree: at most "
+                             f"{MAX_DEGREE}, got {self.degree + self.elevation}")
+        if len(set(self.smooth_ends)) != len(self.smooth_ends):
+            raise ValueError("smooth_ends names 'start' and 'end' once each")
+        if self.degree + self.elevation - 3 <= len(self.smooth_ends):
+            raise ValueError(f"smooth_ends {self.smooth_ends} leaves no inner column free at "
+                             f"degree {self.degree + self.elevation}: raise elevation")
         return self
 
     def build(self) -> GaitLibrarySpec:
         d = self.model_dump(exclude={"limits"})
-        for name in ("step_lengths", "height_changes", "shapes"):
+        for name in ("step_lengths", "height_changes", "smooth_ends"):
             d[name] = tuple(d[name])
+        d["shapes"] = tuple(v if isinstance(v, float) else tuple(v) for v in d["shapes"])
         return GaitLibrarySpec(limits=self.limits.build(), **d)
 
 
@@ -240,7 +273,7 @@ class GaitLibrarySpecOut(BaseModel):
     kind: Literal["walker"] = "walker"
     step_lengths: list[float]
     height_changes: list[float]
-    shapes: list[float]
+    shapes: list[float | Pair]
     speed: float | None
     limits: GaitLimitsOut
     mu: float | None
@@ -249,6 +282,10 @@ class GaitLibrarySpecOut(BaseModel):
     grid: int
     min_step_length: float
     degree: int
+    hip_drop: float = 0.0
+    stance_rate: float | None = None
+    elevation: int = 0
+    smooth_ends: list[str] = Field(default_factory=list)
 
 
 class LibraryWalker(BaseModel):
