@@ -132,6 +132,11 @@ class GaitLimitsBody(Request):
                           max_multiplier=self.max_multiplier)
 
 
+def _default_shapes() -> list[float | list[float]]:
+    """gaitcore's default shapes (bend scalings), as a request body holds them."""
+    return [float(v) for v in GaitLibrarySpec.shapes]
+
+
 class GaitLibrarySpecBody(Request):
     """How to build a general walker's library (gaitcore.GaitLibrarySpec): a grid of foot
     configurations ``step_lengths × height_changes``, one optimal flat gait per step
@@ -144,7 +149,7 @@ class GaitLibrarySpecBody(Request):
         default_factory=lambda: list(GaitLibrarySpec.height_changes), min_length=1,
         max_length=MAX_CONFIGURATIONS, description="strictly increasing [m]")
     shapes: list[Bend | Two[Bend]] = Field(
-        default_factory=lambda: list(GaitLibrarySpec.shapes), min_length=1,
+        default_factory=_default_shapes, min_length=1,
         max_length=MAX_SHAPES, description="scalings of the optimal gaits' inner bend [–], "
                                            "or (bend, lean [rad]) pairs: a lean tilts the "
                                            "torso forward (> 0) or back through the hips' "
