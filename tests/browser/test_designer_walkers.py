@@ -51,16 +51,25 @@ def _shows(page, outputs: dict) -> None:
              timeout=120, what="the designer's answer for the outputs")
 
 
+def _design_rabbit(page, still_clock: bool = False) -> None:
+    """Pick RABBIT in the Walkers tab and design for it (the first design answered);
+    ``still_clock``: the page's ``performance.now`` stands still from then on, so every
+    change looks instant to the undo history."""
+    page.click("#tab-walkers")
+    page.select_option("#walker-pick", "rabbit")
+    page.wait_for_selector("#walker-panel[data-walker=rabbit]", state="attached")
+    page.click("#tab-design")
+    if still_clock:
+        page.evaluate("() => { const t = performance.now(); performance.now = () => t; }")
+    seq = page.get_attribute("#view-design", "data-seq")
+    page.select_option("#design-family", "walker")
+    _answered(page, seq)
+
+
 def test_rabbits_outputs_survive_a_link_and_undo_steps_through_them(browser, server):
     page, rec = open_page(browser, server)
     try:
-        page.click("#tab-walkers")
-        page.select_option("#walker-pick", "rabbit")
-        page.wait_for_selector("#walker-panel[data-walker=rabbit]", state="attached")
-        page.click("#tab-design")
-        seq = page.get_attribute("#view-design", "data-seq")
-        page.select_option("#design-family", "walker")
-        _answered(page, seq)
+        _design_rabbit(page)
         initial = page.evaluate("window.gaitExplorer.store.s.outputs")
         assert initial["kind"] == "outputs" and len(initial["coefficients"]) == 4
         first = _readout(page)
@@ -121,14 +130,7 @@ def test_a_drag_at_once_after_the_first_design_is_a_step_of_its_own(browser, ser
     gait."""
     page, rec = open_page(browser, server)
     try:
-        page.click("#tab-walkers")
-        page.select_option("#walker-pick", "rabbit")
-        page.wait_for_selector("#walker-panel[data-walker=rabbit]", state="attached")
-        page.click("#tab-design")
-        page.evaluate("() => { const t = performance.now(); performance.now = () => t; }")
-        seq = page.get_attribute("#view-design", "data-seq")
-        page.select_option("#design-family", "walker")
-        _answered(page, seq)
+        _design_rabbit(page, still_clock=True)
         initial = page.evaluate("window.gaitExplorer.store.s.outputs")
         _drag(page, "left_knee", 2, -30)
         wait_for(lambda: page.evaluate("window.gaitExplorer.store.s.outputs") != initial,
