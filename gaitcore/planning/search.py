@@ -40,7 +40,7 @@ import numpy as np
 from gaitcore.planning.footholds import FootholdRules, Footholds
 from gaitcore.planning.intervals import sequence_interval
 from gaitcore.planning.library import PrimitiveLibrary
-from gaitcore.planning.viability import MAX_INTERVALS, ViabilityMap, viability_map
+from gaitcore.planning.viability import MAX_INTERVALS, ViabilityMap, in_sets, viability_map
 from gaitcore.terrain.profiles import Terrain
 
 PLANNERS = ("greedy", "best_first", "best_first_energy", "best_first_viability")
@@ -563,11 +563,8 @@ def _viable_children(search: _Search, tree: _Tree, i: int, vmap: ViabilityMap, a
     zs = t[d2] * zm
     # ViabilityMap.contains on the landings, whose lattice footholds are known.
     m = MAX_INTERVALS
-    zz = zs[:, None]
-    slack = 1e-12 * np.abs(zz)
-    inside = (zz + slack >= t[beyond + 1:beyond + 1 + m].T) & (
-        zz <= t[beyond + 1 + m:].T + slack)
-    keep = (np.any(inside, axis=1) | (t[beyond] > 0)) & (t[z_lo] <= z) & (z <= t[z_hi])
+    inside = in_sets(t[beyond + 1:beyond + 1 + m].T, t[beyond + 1 + m:].T, zs)
+    keep = (inside | (t[beyond] > 0)) & (t[z_lo] <= z) & (z <= t[z_hi])
     if not keep.all():
         t, zm, zs = t[:, keep], zm[keep], zs[keep]
     if zs.size == 0:

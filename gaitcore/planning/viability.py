@@ -90,9 +90,7 @@ class ViabilityMap:
                                       np.asarray(z, float))
         i, on, beyond = self.lookup(x)
         s = self.sets[i, a]                                   # (..., M, 2)
-        slack = 1e-12 * np.abs(z[..., None])
-        inside = (s[..., 0] <= z[..., None] + slack) & (z[..., None] <= s[..., 1] + slack)
-        return (on & np.any(inside, axis=-1)) | beyond
+        return (on & in_sets(s[..., 0], s[..., 1], z)) | beyond
 
     def lookup(self, x: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """For footholds ``x``: the nearest lattice index at or above, whether ``x`` is on
@@ -102,6 +100,14 @@ class ViabilityMap:
         i = np.minimum(i, self.positions.size - 1)
         on &= np.abs(self.positions[i] - x) <= _QUANTUM
         return i, on, x >= self.target - 1e-9
+
+
+def in_sets(lows: np.ndarray, highs: np.ndarray, z: np.ndarray) -> np.ndarray:
+    """Whether each ``z`` lies in one of its viable intervals ``[lows, highs]`` (shape
+    ``z.shape + (M,)``, empty ones NaN), with a relative slack of 1e-12."""
+    zz = z[..., None]
+    slack = 1e-12 * np.abs(zz)
+    return np.any((lows <= zz + slack) & (zz <= highs + slack), axis=-1)
 
 
 def _lattice(start: float, target: float, lengths: np.ndarray) -> np.ndarray:
