@@ -11,17 +11,14 @@ used ones past ``max_bytes``. A CSV download is made once from the table
 One thread writes: :meth:`ResultStore.put` hands it a result and waits until its row is
 committed (a job's result: the job is reported done only once it is kept);
 :meth:`ResultStore.put_behind` hands it a result and returns at once (a synchronous
-request's, whose response carries the result itself). The writer takes every result
-queued while it wrote the last batch as one batch (a group commit): the files, then every
-row in one transaction — under load, one commit for several responses instead of one
-each; it never waits for more to come (:data:`LINGER` is 0: waiting would widen what a
-crash loses). A result waiting in the queue is already found: every reader
-(:meth:`ResultStore.row` and those built on it) first waits for the batch that holds it
-(and has it written at once), so a result id is never unknown once its response was
-sent. :meth:`ResultStore.close` writes what is queued (a clean shutdown loses nothing); a
-crash of the server process (``kill -9``) loses the results of the batch being written
-and of those still queued — the synchronous responses of the last commit's time (about a
-millisecond) before it.
+request's, whose response carries the result itself). The writer takes whatever has
+queued up as one batch: the files, then every row in one transaction. A result waiting
+in the queue is already found: every reader (:meth:`ResultStore.row` and those built on
+it) first waits for the batch that holds it, so a result id is never unknown once its
+response was sent. :meth:`ResultStore.close` writes what is queued (a clean shutdown loses
+nothing); a crash of the server process (``kill -9``) loses the results of the batch
+being written and of those still queued — at most the few milliseconds of synchronous
+responses sent just before it.
 
 A synchronous walk's files are written by the worker process that computed it
 (:func:`written`, asked for by :class:`server.compute.workers.Keep`): the server receives
@@ -77,12 +74,6 @@ SUFFIXES = (".json", ".npz", ".csv", ".viser", ".html")
 
 #: Most results the writer thread takes as one batch (one transaction).
 BATCH = 64
-#: How long the writer would let results queue up before it writes them [s], unless a
-#: reader waits for one of them (or a job's :meth:`ResultStore.put`). One transaction for a
-#: dozen rows costs little more than one for one row (about 1 ms of CPU each on SQLite),
-#: but every millisecond waited is one more millisecond of responses a crash of the
-#: server would lose: 0, only what queued while the last batch was written is batched.
-LINGER = 0.0
 
 #: The 3D view's arrays of a walk (their columns: :func:`server.api.convert.walk_columns`).
 WALK_ARRAYS = ("t", "step", "q", "dq", "energy", "stance_foot")
@@ -300,8 +291,6 @@ class ResultStore:
         self._pending: dict[str, _Write] = {}
         self._wake = threading.Condition()
         self._closing = False
-        #: Set when someone waits for a queued result: the writer stops lingering.
-        self._urgent = False
         self._writer = threading.Thread(
             target=self._write_loop, name="result-store writer", daemon=True
         )
@@ -346,7 +335,6 @@ class ResultStore:
         write = self._submit(result_id, output, owner)
         if write is None:
             return False
-        self._hurry()
         write.done.wait()
         if write.error is not None:
             raise write.error
@@ -375,15 +363,8 @@ class ResultStore:
                 raise StoreClosedError("the result store is closed")
             self._pending[result_id] = write
             self._queue.append(write)
-            if len(self._queue) in (1, BATCH):  # the writer waits for a first one or a full batch
-                self._wake.notify()
-        return write
-
-    def _hurry(self) -> None:
-        """Someone waits for a queued result: the writer writes what is queued now."""
-        with self._wake:
-            self._urgent = True
             self._wake.notify()
+        return write
 
     def _write_loop(self) -> None:
         while True:
@@ -392,15 +373,6 @@ class ResultStore:
                     self._wake.wait()
                 if not self._queue:
                     return
-                until = time.monotonic() + LINGER
-                while (
-                    len(self._queue) < BATCH
-                    and not self._closing
-                    and not self._urgent
-                    and (left := until - time.monotonic()) > 0
-                ):
-                    self._wake.wait(left)
-                self._urgent = False
                 batch = [self._queue.popleft() for _ in range(min(BATCH, len(self._queue)))]
             try:
                 self._write(batch)
@@ -448,15 +420,12 @@ class ResultStore:
         """Wait until a queued result ``result_id`` is written (at once if it is not)."""
         write = self._pending.get(result_id)
         if write is not None:
-            self._hurry()
             write.done.wait()
 
     def flush(self) -> None:
         """Wait until every result queued so far is written."""
         with self._wake:
             queued = list(self._pending.values())
-            self._urgent = bool(queued)
-            self._wake.notify()
         for write in queued:
             write.done.wait()
 

@@ -9,7 +9,6 @@ import numpy as np
 import pytest
 
 from server.api.convert import Output, WalkContext
-from server.state import results as results_module
 from server.state.results import (
     WALK_ARRAYS,
     ResultStore,
@@ -149,24 +148,3 @@ def test_a_walk_stored_in_the_older_layout_still_reads(tmp_path, walk):
     finally:
         store.close()
 
-
-
-def test_results_queued_together_are_committed_together_and_a_reader_need_not_wait(
-        tmp_path, walk, monkeypatch):
-    # The writer lingers (here: an hour) so that one commit serves many results; a reader
-    # of a queued one has the queue written at once instead of waiting the linger out.
-    monkeypatch.setattr(results_module, "LINGER", 3600.0)
-    store = open_store(tmp_path)
-    batches: list[int] = []
-    write = store._write
-    store._write = lambda batch: (batches.append(len(batch)), write(batch))[1]  # type: ignore[method-assign]
-    try:
-        ids = [new_id() for _ in range(10)]
-        for rid in ids:
-            assert store.put_behind(rid, walk)
-        row = store.row(ids[-1])
-        assert row is not None and row["kind"] == "simulation"
-        assert batches == [10]  # one transaction (before: the first result alone, then more)
-        assert all(store.row(rid) is not None for rid in ids)
-    finally:
-        store.close()
