@@ -3,8 +3,15 @@
 1. Passive Goswami walk, 100 steps at rtol 1e-10, impacts only: ``simulate`` with the
    compiled engine, with the scipy engine (``solve_ivp`` DOP853 + Python right-hand side,
    the baseline) and, when a Python with ``pydrake`` is given (``--drake-python``, or
-   pydrake importable here), Drake's C++ ``CompassGait`` under its RK5 integrator at
-   accuracy 1e-10 for the same 100 periods. Target: ≥ 50× both. Then what the method
+   pydrake importable here), Drake's C++ ``CompassGait`` at accuracy 1e-10 for the same
+   100 periods under two of its integrators: RK5 (error-controlled, the order closest to
+   DOP853) and the simulator's default RK3 (on this walk the faster of the two at this
+   accuracy). Target: ≥ 50× both baselines. Accuracy is compared too: each simulator's
+   state at 99½ periods (mid-swing, so no foot strike can fall on either side of the
+   instant) against the compiled engine at rtol 1e-13; Drake's integrators do not reach
+   that accuracy at any setting here, so the compiled engine is also timed at equal
+   accuracy (the loosest rtol, decades from 1e-4, whose state is no farther off than
+   Drake's). Then what the method
    itself costs: DOP853's steps and right-hand-side evaluations per walking step at
    rtol 1e-10 (scipy's count on one period) and the compiled right-hand side's time per
    evaluation, i.e. the integration's share of a walking step.
@@ -62,6 +69,7 @@ from gaitcore import (
 from gaitcore.hybrid import kernel
 from gaitcore.hybrid.compiled import problem
 from gaitcore.hybrid.swing import GuardRule
+from gaitcore.model.compass import to_drake
 from gaitcore.vhc.hzd_controller import HZDController
 from gaitcore.vhc.optimize import GaitLimits, optimize_gait
 
@@ -78,27 +86,34 @@ _DRAKE = textwrap.dedent(f"""
     from pydrake.examples import CompassGait
     from pydrake.systems.analysis import ResetIntegratorFromFlags, Simulator
 
-    def run():
+    def run(scheme):
         plant = CompassGait()
         sim = Simulator(plant)
         ctx = sim.get_mutable_context()
         ctx.SetAccuracy(1e-10)
-        ResetIntegratorFromFlags(sim, "runge_kutta5", 0.1)
+        if scheme != "default":
+            ResetIntegratorFromFlags(sim, scheme, 0.1)
         ctx.get_mutable_continuous_state_vector().SetFromVector({DRAKE_FIXED})
         sim.Initialize()
+        sim.AdvanceTo({STEPS - 0.5} * {PERIOD})
+        mid = ctx.get_continuous_state_vector().CopyToVector()
         sim.AdvanceTo({STEPS} * {PERIOD})
-        return ctx
+        return mid
 
-    run()
+    scheme = sys.argv[2]
+    run(scheme)
     times, cpu = [], []
     for _ in range(int(sys.argv[1])):
         t0, c0 = time.perf_counter(), time.process_time()
-        ctx = run()
+        mid = run(scheme)
         times.append(time.perf_counter() - t0)
         cpu.append(time.process_time() - c0)
-    x = ctx.get_continuous_state_vector().CopyToVector()
-    print(statistics.median(times), statistics.median(cpu), *x)
+    print(statistics.median(times), statistics.median(cpu), *mid)
 """)
+#: Drake's integrators timed: RK5 (error-controlled, the closest to DOP853) and the
+#: simulator's default (RK3), both at accuracy 1e-10.
+DRAKE_SCHEMES = (("runge_kutta5", "RK5"), ("default", "RK3, its default"))
+
 
 
 def best_and_median(fn, repeats: int, clock=time.perf_counter) -> tuple[float, float]:
@@ -198,26 +213,39 @@ def load() -> str:
     return f"load average {one:.2f} {five:.2f} {fifteen:.2f} on {os.cpu_count()} cores"
 
 
-def passive(engine: str) -> None:
-    sim = simulate(MODEL, *START, terrain=SLOPE, steps=STEPS, rtol=1e-10, atol=1e-12,
+def passive(engine: str, rtol: float = 1e-10) -> None:
+    sim = simulate(MODEL, *START, terrain=SLOPE, steps=STEPS, rtol=rtol, atol=rtol * 1e-2,
                    sample_dt=None, engine=engine)
     assert sim.ok and len(sim.steps) == STEPS
 
 
-def drake_seconds(python: str | None, repeats: int
-                  ) -> tuple[float | None, float | None, str]:
-    """Drake's median wall and CPU seconds for the 100 periods, and a note."""
+def mid_swing(rtol: float) -> np.ndarray:
+    """The compiled simulator's state (Drake's coordinates) at ``STEPS − ½`` periods,
+    half a swing from any foot strike, where a state compares without ambiguity."""
+    sim = simulate(MODEL, *START, terrain=SLOPE, steps=2 * STEPS, t_max=(STEPS - 0.5) * PERIOD,
+                   rtol=rtol, atol=rtol * 1e-2, sample_dt=None, engine="compiled")
+    assert sim.status.value == "time_limit", sim.message
+    return to_drake(sim.q_final, sim.dq_final)
+
+
+def drake_seconds(python: str | None, repeats: int, reference: np.ndarray
+                  ) -> list[tuple[str, float, float, float]] | str:
+    """Per Drake integrator (:data:`DRAKE_SCHEMES`): its label, median wall and CPU
+    seconds for the 100 periods and its state's largest difference from ``reference``
+    at ``STEPS − ½`` periods; or why Drake was not run."""
     if python is None:
         if importlib.util.find_spec("pydrake") is None:
-            return None, None, "pydrake not importable and no --drake-python given"
+            return "pydrake not importable and no --drake-python given"
         python = sys.executable
-    out = subprocess.run([python, "-c", _DRAKE, str(repeats)], capture_output=True,
-                         text=True, timeout=1800)
-    if out.returncode != 0:
-        return None, None, f"the Drake run failed: {out.stderr.strip().splitlines()[-1:]}"
-    sec, cpu, *state = map(float, out.stdout.split())
-    gap = np.max(np.abs(np.array(state) - DRAKE_FIXED))
-    return sec, cpu, f"Drake's state after {STEPS} periods is {gap:.1e} from the fixed point"
+    rows = []
+    for scheme, label in DRAKE_SCHEMES:
+        out = subprocess.run([python, "-c", _DRAKE, str(repeats), scheme], capture_output=True,
+                             text=True, timeout=1800)
+        if out.returncode != 0:
+            return f"the Drake run failed: {out.stderr.strip().splitlines()[-1:]}"
+        sec, cpu, *state = map(float, out.stdout.split())
+        rows.append((label, sec, cpu, float(np.max(np.abs(np.array(state) - reference)))))
+    return rows
 
 
 def vhc(engine: str, gait, q0, dq0) -> None:
@@ -425,17 +453,36 @@ def main() -> None:
     compiled_cpu = cpu_median(lambda: passive("compiled"), 3 * reps)
     scipy_s = median_seconds(lambda: passive("scipy"), repeats=3)
     scipy_cpu = cpu_median(lambda: passive("scipy"), 3, warmup=False)
-    drake, drake_cpu, note = drake_seconds(args.drake_python, reps)
+    reference = mid_swing(1e-13)
+    own_gap = float(np.max(np.abs(mid_swing(1e-10) - reference)))
+    drake = drake_seconds(args.drake_python, reps, reference)
+    rows = [("simulate, compiled engine", compiled, STEPS),
+            ("simulate, scipy engine (solve_ivp DOP853)", scipy_s, STEPS)]
+    if not isinstance(drake, str):
+        rows += [(f"Drake CompassGait (C++, {label}, accuracy 1e-10)", sec, STEPS)
+                 for label, sec, _cpu, _gap in drake]
     table(f"1. Passive Goswami walk, {STEPS} steps, rtol 1e-10, impacts only "
-          "(baseline: scipy engine)",
-          [("simulate, compiled engine", compiled, STEPS),
-           ("simulate, scipy engine (solve_ivp DOP853)", scipy_s, STEPS),
-           ("Drake CompassGait (C++, RK5, accuracy 1e-10)", drake, STEPS)], scipy_s)
-    print(f"   compiled vs scipy: {scipy_s / compiled:.0f}x"
-          + ("" if drake is None else f"; compiled vs Drake: {drake / compiled:.0f}x "
-             f"(best compiled run {best:.4f} s: {drake / best:.0f}x; median CPU seconds "
-             f"{compiled_cpu:.4f} vs {drake_cpu:.4f}: {drake_cpu / compiled_cpu:.0f}x)")
-          + f" — {note}")
+          "(baseline: scipy engine)", rows, scipy_s)
+    print(f"   compiled vs scipy: {scipy_s / compiled:.0f}x")
+    print(f"   median CPU seconds: compiled {compiled_cpu:.4f}, scipy {scipy_cpu:.4f} "
+          f"({scipy_cpu / compiled_cpu:.0f}x)")
+    print(f"   accuracy: the state at {STEPS - 0.5:g} periods against the compiled engine at "
+          f"rtol 1e-13: compiled at rtol 1e-10 {own_gap:.1e}")
+    if isinstance(drake, str):
+        print(f"   Drake: {drake}")
+    for label, sec, cpu, gap in drake if not isinstance(drake, str) else ():
+        print(f"   compiled vs Drake {label}: {sec / compiled:.1f}x wall (best compiled run "
+              f"{best:.4f} s: {sec / best:.1f}x), {cpu / compiled_cpu:.1f}x CPU "
+              f"({compiled_cpu:.4f} vs {cpu:.4f} s); Drake's state {gap:.1e} off")
+        # Work at equal accuracy: the loosest rtol (decades from 1e-4) at which the compiled
+        # engine's state is no farther off than Drake's.
+        for rtol in 10.0 ** -np.arange(4.0, 11.0):
+            rtol_gap = float(np.max(np.abs(mid_swing(rtol) - reference)))
+            if rtol_gap <= gap:
+                break
+        eq_cpu = cpu_median(lambda rtol=rtol: passive("compiled", rtol), 3 * reps)
+        print(f"     at equal accuracy: compiled at rtol {rtol:.0e} ({rtol_gap:.1e} off) "
+              f"takes {eq_cpu:.4f} s CPU: {cpu / eq_cpu:.1f}x Drake {label}")
     P = problem(MODEL, SLOPE, None, GuardRule())
     x0 = np.r_[START[0], START[1]]
     kernel_cpu = cpu_median(lambda: kernel.walk(P, x0, 0.0, 0.0, STEPS, 1000.0, 1e-10, 1e-12,
@@ -443,10 +490,6 @@ def main() -> None:
     print(f"   of the compiled run's {compiled_cpu * 1e3:.2f} ms CPU, the kernel call alone "
           f"(kernel.walk) takes {kernel_cpu * 1e3:.2f} ms; checks and building the result "
           f"{(compiled_cpu - kernel_cpu) * 1e3:.2f} ms")
-    print(f"   median CPU seconds: compiled {compiled_cpu:.4f}, scipy {scipy_cpu:.4f} "
-          f"({scipy_cpu / compiled_cpu:.0f}x)"
-          + ("" if drake_cpu is None else f", Drake {drake_cpu:.4f} "
-             f"({drake_cpu / compiled_cpu:.1f}x)"))
     n_rk, n_f, per_f = method_budget()
     print(f"   the method: {n_rk} DOP853 steps and {n_f} right-hand sides per walking step "
           f"(rtol 1e-10); the compiled field takes {per_f * 1e9:.0f} ns, so integration "
