@@ -65,17 +65,42 @@ def can_compile(model: object, terrain: Terrain, controller: object,
 
 def problem(model: CompassGait | Walker, terrain: Terrain, controller: object,
             rule: GuardRule) -> tuple:
-    """The kernel's problem tuple ``(walker, controller, terrain, rule)``."""
+    """The kernel's problem tuple ``(walker, controller, terrain, rule)``.
+
+    The arrays of a model, terrain and rule (frozen: an object's arrays never change)
+    are kept for the last few such objects, by identity, and handed out as copies; a
+    controller's are built every time (a constraint controller's index moves)."""
+    key = (id(model), id(terrain), id(rule))
+    kept = _PROBLEMS.get(key)
+    if kept is None or kept[0] is not model or kept[1] is not terrain or kept[2] is not rule:
+        if len(_PROBLEMS) >= 8:
+            _PROBLEMS.clear()
+        kept = _PROBLEMS[key] = (model, terrain, rule, _arrays(model, terrain, rule))
+    mp, passive, tr, rule_arr, walker = kept[3]
+    if walker is None:  # the compass gait's closed forms
+        cf = passive.copy() if controller is None else controller_arrays(controller)
+        return mp.copy(), cf, tr.copy(), rule_arr.copy()
+    cf = general_controller_arrays(walker, controller)  # a fresh head when passive
+    return mp, cf, tr.copy(), rule_arr.copy()  # a walker's array is read-only
+
+
+#: :func:`problem`'s arrays of recent ``(model, terrain, rule)``, by their ids.
+_PROBLEMS: dict[tuple[int, int, int], tuple] = {}
+
+
+def _arrays(model: CompassGait | Walker, terrain: Terrain, rule: GuardRule) -> tuple:
+    """``(walker, passive law, terrain, rule)`` arrays and the general walker (``None``
+    for the compass gait's closed forms)."""
     lift = rule.lift_off(model)
     rule_arr = np.array([rule.min_step_length, rule.min_hip_height,
                          float(rule.check_swing_path), float(lift)])
     if isinstance(model, CompassGait) and lift:  # the lift-off check needs the link tree
         model = general(model)
     if isinstance(model, Walker):
-        return (check_kind(walker_params(model)), general_controller_arrays(model, controller),
-                terrain_arrays(terrain), rule_arr)
-    return (check_kind(compass_params(model)), controller_arrays(controller),
-            terrain_arrays(terrain), rule_arr)
+        return (check_kind(walker_params(model)), None, terrain_arrays(terrain), rule_arr,
+                model)
+    return (check_kind(compass_params(model)), controller_arrays(None),
+            terrain_arrays(terrain), rule_arr, None)
 
 
 def run(model: CompassGait | Walker, q0: np.ndarray, dq0: np.ndarray, terrain: Terrain,
@@ -128,17 +153,20 @@ def simulate_compiled(model: CompassGait | Walker, q0: np.ndarray, dq0: np.ndarr
                       controller: object, steps: int, t_max: float, foot: np.ndarray,
                       rule: GuardRule, rtol: float, atol: float, sample_dt: float | None,
                       on_step=None):
-    """A :class:`~gaitcore.hybrid.simulate.Simulation` from the compiled kernel."""
+    """A :class:`~gaitcore.hybrid.simulate.Simulation` from the compiled kernel.
+
+    Its ``energy`` and ``ground_reaction`` are :class:`~gaitcore.hybrid.simulate.Deferred`:
+    computed when first read, from a copy of this walk's samples (the ground reactions
+    of a sampled walk cost more than integrating it)."""
     from gaitcore.hybrid import simulate as sim
-    from gaitcore.hybrid.simulate import Simulation, WalkStatus
 
     stepped = on_step is not None
     code, t, x, foot_final, rec, smp = run(model, q0, dq0, terrain, controller, steps,
                                            t_max, foot, rule, rtol, atol, sample_dt, on_step)
-    status = WalkStatus(_STATUS_ORDER[code])
+    status = sim.WalkStatus(_STATUS_ORDER[code])
     n, m = q0.size, n_motors(model)
     records = _records(model, rec, n, q0, dq0)
-    k_last = len(records) if status is not WalkStatus.INVALID_IMPACT else len(records) - 1
+    k_last = len(records) if status is not sim.WalkStatus.INVALID_IMPACT else len(records) - 1
     if code == kernel.LIFTED_OFF:
         message = sim.lift_message(k_last)
     else:
@@ -148,15 +176,28 @@ def simulate_compiled(model: CompassGait | Walker, q0: np.ndarray, dq0: np.ndarr
         controller.on_step(min(k_last, steps - 1), t, x[:n], x[n:])
     u = smp[:, 4:4 + m].copy()
     qs, dqs = smp[:, 4 + m:4 + m + n], smp[:, 4 + m + n:]
-    feet = smp[:, 2:4]
     step = smp[:, 1].astype(int)
-    return Simulation(status=status, message=message, steps=tuple(records), t=smp[:, 0],
-                      q=qs, dq=dqs, torque=u[:, 0].copy(),
-                      energy=model.energy(qs, dqs, feet[:, 1]), step=step, stance_foot=feet,
-                      q_final=x[:n].copy(), dq_final=x[n:].copy(),
-                      stance_foot_final=foot_final, t_final=float(t), torques=u,
-                      ground_reaction=ground_reactions(model, qs, dqs, u),
-                      outputs=outputs_of(controller, qs, dqs, step))
+    kept = smp.copy()  # the deferred fields' samples: the caller may write into its own
+    return sim.simulation_of(
+        status=status, message=message, steps=tuple(records), t=smp[:, 0], q=qs, dq=dqs,
+        torque=u[:, 0].copy(), energy=sim.Deferred(_energy, model, kept, n, m), step=step,
+        stance_foot=smp[:, 2:4], q_final=x[:n].copy(), dq_final=x[n:].copy(),
+        stance_foot_final=foot_final, t_final=float(t), torques=u,
+        ground_reaction=sim.Deferred(_ground_reaction, model, kept, n, m),
+        outputs=outputs_of(controller, qs, dqs, step))
+
+
+def _energy(model: CompassGait | Walker, smp: np.ndarray, n: int, m: int) -> np.ndarray:
+    """The samples' energies, from the kernel's sample rows ``smp``."""
+    feet = smp[:, 2:4]
+    return model.energy(smp[:, 4 + m:4 + m + n], smp[:, 4 + m + n:], feet[:, 1])
+
+
+def _ground_reaction(model: CompassGait | Walker, smp: np.ndarray, n: int, m: int
+                     ) -> np.ndarray:
+    """The samples' ground reactions, from the kernel's sample rows ``smp``."""
+    return ground_reactions(model, smp[:, 4 + m:4 + m + n], smp[:, 4 + m + n:],
+                            smp[:, 4:4 + m].copy())
 
 
 def _records(model: CompassGait | Walker, rec: np.ndarray, n: int, q0: np.ndarray,
@@ -179,7 +220,7 @@ def _records(model: CompassGait | Walker, rec: np.ndarray, n: int, q0: np.ndarra
     feet, holds, q_pre, dq_pre, q_post, dq_post, impulse = map(list, (
         done[:, 1:3], done[:, 3:5], pre[:, :n], pre[:, n:], post[:, :n], post[:, n:],
         done[:, 5 + 4 * n:7 + 4 * n]))
-    return step_records(list(range(len(t))), [0.0, *t[:-1]], t, feet, holds,
+    return step_records(range(len(t)), [0.0, *t[:-1]], t, feet, holds,
                         [q0, *q_post[:-1]], [dq0, *dq_post[:-1]], q_pre, dq_pre, q_post,
                         dq_post, impulse, lost.tolist())
 

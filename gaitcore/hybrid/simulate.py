@@ -32,7 +32,7 @@ import dataclasses
 import enum
 import functools
 import math
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -124,22 +124,68 @@ class StepRecord:
         return float(self.foothold[1] - self.stance_foot[1])
 
 
-def step_records(*columns: list) -> list[StepRecord]:
+def step_records(*columns: Sequence) -> list[StepRecord]:
     """One :class:`StepRecord` per row of ``columns`` (one list per field, in field
     order), each the record ``StepRecord(*row)`` would build. A frozen dataclass's
     ``__init__`` sets every field through ``object.__setattr__`` (about 3 µs a record, a
-    fifth of a compiled 100-step walk); here the fields go straight into each instance's
-    ``__dict__``, the same objects, and the record stays frozen."""
-    new, names, out = object.__new__, _STEP_FIELDS, []
-    assert len(columns) == len(names), "one column per StepRecord field"
-    for row in zip(*columns, strict=True):
+    fifth of a compiled 100-step walk); here each record's ``__dict__`` is filled from
+    one dict display (:func:`_step_fields`), the same objects, and the record stays
+    frozen."""
+    assert len(columns) == len(_STEP_FIELDS), "one column per StepRecord field"
+    if len({len(c) for c in columns}) > 1:
+        raise ValueError("step_records: the columns must have equal lengths")
+    new, out = object.__new__, []
+    for fields in map(_step_fields, *columns):
         rec = new(StepRecord)
-        rec.__dict__.update(zip(names, row, strict=False))  # lengths: checked above
+        rec.__dict__.update(fields)
         out.append(rec)
     return out
 
 
+def _step_fields(index, t_start, t_impact, stance_foot, foothold, q_start, dq_start,
+                 q_pre, dq_pre, q_post, dq_post, impulse, energy_lost):
+    """A record's ``__dict__`` in field order: a dict display is built in one go, about
+    half the time of filling a dict key by key."""
+    return {"index": index, "t_start": t_start, "t_impact": t_impact,
+            "stance_foot": stance_foot, "foothold": foothold, "q_start": q_start,
+            "dq_start": dq_start, "q_pre": q_pre, "dq_pre": dq_pre, "q_post": q_post,
+            "dq_post": dq_post, "impulse": impulse, "energy_lost": energy_lost}
+
+
 _STEP_FIELDS = tuple(f.name for f in dataclasses.fields(StepRecord))
+assert tuple(_step_fields(*_STEP_FIELDS)) == _STEP_FIELDS, "_step_fields: StepRecord's fields"
+
+
+class Deferred:
+    """A value computed when first read: ``compute(*args)`` (see :class:`Simulation`)."""
+
+    __slots__ = ("args", "compute")
+
+    def __init__(self, compute: Callable[..., object], *args: object):
+        self.compute, self.args = compute, args
+
+
+class _OnFirstRead:
+    """A dataclass field whose stored value may be a :class:`Deferred`: the first read
+    computes it and keeps the value in its place, so every read after that, the
+    dataclass's ``repr``, ``dataclasses.replace``, ``asdict`` and pickling see the value
+    itself, as if the constructor had been given it."""
+
+    def __init__(self, name: str, default: object = dataclasses.MISSING):
+        self.name, self.default = name, default
+
+    def __get__(self, obj: object, owner: type | None = None) -> object:
+        if obj is None:  # the class's attribute: the field's default, as before
+            if self.default is dataclasses.MISSING:
+                raise AttributeError(self.name)
+            return self.default
+        value = obj.__dict__[self.name]
+        if type(value) is Deferred:
+            value = obj.__dict__[self.name] = value.compute(*value.args)
+        return value
+
+    def __set__(self, obj: object, value: object) -> None:
+        obj.__dict__[self.name] = value  # the frozen class's __setattr__ refuses first
 
 
 @dataclass(frozen=True, eq=False)
@@ -159,6 +205,11 @@ class Simulation:
     the model's ``stance_force``. ``outputs`` ``(N, m)`` is the tracking error
     ``y = H₀ q − h_d(θ)`` of a constraint controller (for the compass's
     ``ConstraintController``, ``q2 − φ(q1)``), ``None`` for other controllers.
+
+    ``energy`` and ``ground_reaction`` may be given as a :class:`Deferred` (the
+    simulator does: they cost more than the rest of the result and many callers never
+    read them); they are computed on first read, from the simulator's own copy of the
+    samples, so reading them late gives what reading them at once would have.
     """
 
     status: WalkStatus
@@ -183,9 +234,28 @@ class Simulation:
         if self.torques is None:  # built by a caller that knows only the hip torque
             object.__setattr__(self, "torques", np.asarray(self.torque)[:, None])
 
+    def __getstate__(self) -> dict[str, object]:
+        """The fields' values, deferred ones computed (a pickle holds no recipe)."""
+        return {name: getattr(self, name) for name in self.__dict__}
+
     @property
     def ok(self) -> bool:
         return self.status is WalkStatus.STEPS_DONE
+
+
+Simulation.energy = _OnFirstRead("energy")  # type: ignore[assignment]  # fields of the dataclass
+Simulation.ground_reaction = _OnFirstRead("ground_reaction", None)  # type: ignore[assignment]
+_SIMULATION_FIELDS = frozenset(f.name for f in dataclasses.fields(Simulation))
+
+
+def simulation_of(**fields: object) -> Simulation:
+    """``Simulation(**fields)`` for a caller that gives every field (``torques`` too):
+    the same frozen instance, its fields set straight into its ``__dict__`` (as
+    :func:`step_records` does), without the constructor's per-field ``__setattr__``."""
+    assert fields.keys() == _SIMULATION_FIELDS and fields["torques"] is not None
+    sim = object.__new__(Simulation)
+    sim.__dict__.update(fields)
+    return sim
 
 
 def _check_number(name: str, value: object, low: float, high: float,

@@ -47,7 +47,7 @@ def check_state(model: CompassGait | Walker, q0: np.ndarray, dq0: np.ndarray
         raise ValueError("q0 and dq0 must be arrays of numbers") from exc
     if q0.shape != (n,) or dq0.shape != (n,):
         raise ValueError(f"q0 and dq0 must have shape ({n},), got {q0.shape} and {dq0.shape}")
-    if not (np.all(np.isfinite(q0)) and np.all(np.isfinite(dq0))):
+    if not (np.isfinite(q0).all() and np.isfinite(dq0).all()):
         raise ValueError("q0 and dq0 must be finite")
     if isinstance(model, Walker):
         if model.mirror is None:
@@ -128,6 +128,8 @@ def outputs_of(controller: object, qs: np.ndarray, dqs: np.ndarray, step: np.nda
     """``(N, m)`` tracking errors ``y`` of a constraint controller, each sample under the
     constraint of its own step (a post-impact sample: the next step's, so ``y⁺ = 0`` on
     an impact-invariant gait); ``None`` for a controller without outputs."""
+    if controller is None:
+        return None
     from gaitcore.vhc.controller import ConstraintController
     from gaitcore.vhc.hzd_controller import HZDController
 
