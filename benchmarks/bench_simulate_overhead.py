@@ -18,7 +18,8 @@ With ``--against REV`` the same rows are timed, alternating in this process, on
 ``REV`` (read with ``git show``, the kernels are this tree's), and the ratios printed.
 CPU time (``time.process_time``), medians over ``--rounds`` rounds of ``--calls``
 calls each; the machine's load average is printed at the start and the end. For
-context, each row's whole ``simulate`` and its kernel calls alone are timed too.
+context, each row's whole ``simulate`` and its kernel calls alone are timed too (the
+least of the rounds).
 """
 
 from __future__ import annotations
@@ -154,23 +155,25 @@ def main() -> None:
             variants[args.against] = (rows(old["simulate"].simulate), old)
     for label in rows(new_simulate):
         times: dict[str, list[float]] = {v: [] for v in variants}
-        whole: dict[str, float] = {}
-        kernel_s = 0.0
+        whole, kernel_s = np.inf, np.inf  # this tree's, the least of the rounds
         for _ in range(args.rounds):  # alternating, so that both see the same machine
             for v, (fns, mods) in variants.items():
                 with installed(mods):
                     fn = fns[label]
                     fn()
-                    whole[v] = min(whole.get(v, np.inf), per_call(fn, 3))
-                    with replayed(fn) as kernel_s:
+                    if v == "this":
+                        whole = min(whole, per_call(fn, 3))
+                    with replayed(fn) as walk_s:
                         times[v].append(per_call(fn, args.calls))
+                    if v == "this":
+                        kernel_s = min(kernel_s, walk_s)
         med = {v: statistics.median(t) * 1e6 for v, t in times.items()}
         line = f"{label:30s} overhead {med['this']:7.0f} µs"
         if args.against:
             ref = med[args.against]
             line += f"   at {args.against}: {ref:7.0f} µs   ratio {ref / med['this']:4.1f}×"
-        line += (f"   (whole simulate {whole['this'] * 1e3:.2f} ms, its kernel calls "
-                 f"{kernel_s * 1e3:.2f} ms)")
+        line += (f"   (least of the rounds: whole simulate {whole * 1e3:.2f} ms, its kernel "
+                 f"calls {kernel_s * 1e3:.2f} ms)")
         print(line)
     print(f"load average at end: {load()}")
 

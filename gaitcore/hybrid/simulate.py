@@ -209,7 +209,8 @@ class Simulation:
     ``energy`` and ``ground_reaction`` may be given as a :class:`Deferred` (the
     simulator does: they cost more than the rest of the result and many callers never
     read them); they are computed on first read, from the simulator's own copy of the
-    samples, so reading them late gives what reading them at once would have.
+    samples, so reading them late gives what reading them at once would have (only
+    ``vars(sim)`` shows the :class:`Deferred` until then).
     """
 
     status: WalkStatus
@@ -243,6 +244,8 @@ class Simulation:
         return self.status is WalkStatus.STEPS_DONE
 
 
+# Set after the decorator: a class attribute there would be the field's default (energy
+# has none), and the generated __init__ stores every field through these descriptors.
 Simulation.energy = _OnFirstRead("energy")  # type: ignore[assignment]  # fields of the dataclass
 Simulation.ground_reaction = _OnFirstRead("ground_reaction", None)  # type: ignore[assignment]
 _SIMULATION_FIELDS = frozenset(f.name for f in dataclasses.fields(Simulation))
