@@ -35,7 +35,8 @@ with the default library copied in from the user's data directory when it was bu
 there before (else built at start-up, once).
 
 ``--baseline TREE`` measures a second source tree's server (another checkout, e.g. the
-main branch) in the same run, alternating with this one ``--rounds`` times (each round
+main branch, each tree run by the interpreter of its own ``.venv`` when it has one) in the
+same run, alternating with this one ``--rounds`` times (each round
 starts each server afresh), and prints both and their ratios: machine load changes
 between runs, so only figures from one run compare. ``--only simulate,dynamics`` limits
 the endpoints; ``--no-abuse`` skips the abuse figures.
@@ -125,12 +126,20 @@ def data_dir() -> Path:
     return directory
 
 
+def python_of(tree: Path) -> str:
+    """The interpreter of the source tree ``tree``: its own ``.venv`` when it has one (the
+    packages that tree's ``pyproject.toml`` installs), else this one."""
+    own = tree / ".venv" / "bin" / "python"
+    return str(own) if own.is_file() else sys.executable
+
+
 def start_server(directory: Path, tree: Path = ROOT) -> tuple[subprocess.Popen, int]:
-    """The server of the source tree ``tree`` on a free port, once it answers."""
+    """The server of the source tree ``tree`` (run by :func:`python_of`) on a free port,
+    once it answers."""
     port = _free_port()
     path = [str(tree), *filter(None, [os.environ.get("PYTHONPATH")])]  # the tree's code first
     env = {**os.environ, "PYTHONPATH": os.pathsep.join(path)}
-    proc = subprocess.Popen([sys.executable, "-m", "server.cli.main", "serve", "--port", str(port),
+    proc = subprocess.Popen([python_of(tree), "-m", "server.cli.main", "serve", "--port", str(port),
                              "--no-viz", "--log-level", "warning", "--data-dir", str(directory)],
                             cwd=tree, env=env, stdout=subprocess.DEVNULL, start_new_session=True)
     deadline = time.monotonic() + 600  # a first start builds the default library

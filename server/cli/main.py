@@ -51,6 +51,9 @@ def _demo(args: argparse.Namespace) -> int:
 #: keep-alive connection is closed after KEEP_ALIVE seconds.
 LIMIT_CONCURRENCY = 512
 KEEP_ALIVE = 5
+#: uvicorn's HTTP parser and event loop, both compiled: h11 (pure Python) and asyncio's
+#: own loop took about a third of the event loop's CPU time per short request.
+HTTP, LOOP = "httptools", "uvloop"
 
 
 def is_loopback(host: str) -> bool:
@@ -108,7 +111,7 @@ def _serve(args: argparse.Namespace) -> int:
     app = create_app(settings)
     config = uvicorn.Config(app, host=args.host, port=args.port, log_level=args.log_level,
                             timeout_graceful_shutdown=5, limit_concurrency=args.limit_concurrency,
-                            timeout_keep_alive=KEEP_ALIVE)
+                            timeout_keep_alive=KEEP_ALIVE, http=HTTP, loop=LOOP)
     _draining_server(config).run()
     return 0
 

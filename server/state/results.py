@@ -39,6 +39,7 @@ Results stored before this layout also kept the walk's arrays by name (``walk_t`
 from __future__ import annotations
 
 import contextlib
+import io
 import logging
 import threading
 import time
@@ -49,7 +50,7 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-from sqlalchemy import delete, func, insert, select, update
+from sqlalchemy import bindparam, delete, func, insert, select, update
 from sqlalchemy.engine import Engine
 
 from gaitcore import CompassGait, Terrain, Walker, terrain_from_dict
@@ -74,6 +75,12 @@ SUFFIXES = (".json", ".npz", ".csv", ".viser", ".html")
 
 #: Most results the writer thread takes as one batch (one transaction).
 BATCH = 64
+
+#: The writer's statements, built once: building them anew was most of the Python cost of
+#: committing a batch of one row (the engine caches their compiled SQL either way).
+_DELETE_IDS = delete(results).where(results.c.id.in_(bindparam("ids", expanding=True)))
+_INSERT = insert(results)
+_TOTAL = select(func.coalesce(func.sum(results.c.nbytes), 0))
 
 #: The 3D view's arrays of a walk (their columns: :func:`server.api.convert.walk_columns`).
 WALK_ARRAYS = ("t", "step", "q", "dq", "energy", "stance_foot")
@@ -212,9 +219,12 @@ def _result_path(directory: Path, result_id: str, suffix: str) -> Path:
 
 def _write_files(directory: Path, result_id: str, output: Output) -> None:
     """The result's ``.npz`` and ``.json``, each written atomically (not fsynced:
-    :meth:`ResultStore.put`)."""
-    with files.atomic_writer(_result_path(directory, result_id, ".npz"), durable=False) as f:
-        np.savez(f, allow_pickle=False, **_arrays(output))
+    :meth:`ResultStore.put`). The archive is made in memory and written in one piece: made
+    in the file, its entries' headers are rewritten in place, small writes and seeks that
+    cost more than the archive itself."""
+    archive = io.BytesIO()
+    np.savez(archive, allow_pickle=False, **_arrays(output))
+    files.write_bytes(_result_path(directory, result_id, ".npz"), archive.getvalue(), durable=False)
     files.write_bytes(_result_path(directory, result_id, ".json"), output.json, durable=False)
 
 
@@ -412,8 +422,8 @@ class ResultStore:
             )
         latest = list({row["id"]: row for row in rows}.values())  # an id twice: the last
         with self._lock, self.engine.begin() as conn:
-            conn.execute(delete(results).where(results.c.id.in_([r["id"] for r in latest])))
-            conn.execute(insert(results), latest)
+            conn.execute(_DELETE_IDS, {"ids": [r["id"] for r in latest]})
+            conn.execute(_INSERT, latest)
             self._evict(conn)
 
     def _settle(self, result_id: str) -> None:
@@ -438,7 +448,7 @@ class ResultStore:
         self._writer.join()
 
     def _evict(self, conn: Any) -> None:
-        total = conn.execute(select(func.coalesce(func.sum(results.c.nbytes), 0))).scalar_one()
+        total = conn.execute(_TOTAL).scalar_one()
         if total <= self.max_bytes:
             return
         for rid, nbytes in conn.execute(

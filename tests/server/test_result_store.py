@@ -148,3 +148,40 @@ def test_a_walk_stored_in_the_older_layout_still_reads(tmp_path, walk):
     finally:
         store.close()
 
+
+
+def _other(walk: Output) -> Output:
+    """``walk`` with another body and table (to tell two results under one id apart)."""
+    return Output(walk.kind, walk.json + b" ", walk.columns, walk.table + 1.0, walk.summary,
+                  walk.walk)
+
+
+def test_a_result_put_again_under_its_id_replaces_the_first(tmp_path, walk):
+    store = open_store(tmp_path)
+    try:
+        once, twice = new_id(), new_id()
+        assert store.put(once, walk) and store.put(once, _other(walk))
+        with store._lock:  # both queued: one batch holds the id twice
+            assert store.put_behind(twice, walk) and store.put_behind(twice, _other(walk))
+        for rid in (once, twice):
+            got = store.get(rid)
+            assert got is not None and got.json == walk.json + b" "
+            np.testing.assert_array_equal(got.table, walk.table + 1.0)
+        assert len(store) == 2
+    finally:
+        store.close()
+
+
+def test_the_least_recently_used_results_go_once_the_budget_is_passed(tmp_path, walk):
+    size = len(walk.json) + walk.table.nbytes
+    store = open_store(tmp_path, max_bytes=2 * size)  # room for two
+    try:
+        first, second, third = new_id(), new_id(), new_id()
+        assert store.put(first, walk) and store.put(second, walk)
+        assert store.row(first) is not None  # used: the second is now the oldest
+        assert store.put(third, walk)
+        assert store.row(second) is None and not list(store.directory.glob(f"{second}.*"))
+        assert store.get(first) is not None and store.get(third) is not None
+        assert len(store) == 2 and store.nbytes == 2 * size
+    finally:
+        store.close()
