@@ -52,7 +52,7 @@ def _demo(args: argparse.Namespace) -> int:
 LIMIT_CONCURRENCY = 512
 KEEP_ALIVE = 5
 #: uvicorn's HTTP parser and event loop, both compiled: h11 (pure Python) and asyncio's
-#: own loop took about a third of the event loop's CPU time per short request.
+#: own loop cost the event loop about an eighth more CPU time per short request.
 HTTP, LOOP = "httptools", "uvloop"
 
 
