@@ -21,7 +21,7 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from numba import njit
+from numba import njit, types
 from numba.extending import overload
 
 from gaitcore.hybrid import walker_kernel as wk
@@ -213,7 +213,22 @@ def controller_arrays(controller: object) -> np.ndarray:
         head[8] = width
     else:
         raise ValueError(f"no compiled law for {type(controller).__name__}")
-    return np.concatenate([head, rows])
+    out = np.concatenate([head, rows])
+    if controller is None:
+        out.flags.writeable = False  # the passive law's own numba type (is_passive)
+    return out
+
+
+def is_passive(cf_type: object) -> bool:
+    """Whether a compass controller argument's numba type is the passive law's (a
+    read-only array: :func:`controller_arrays` hands out only that one read-only).
+
+    The compass gait's field runs in the integrator's innermost loop; compiled for the
+    passive law apart, it is the closed form alone, with no branch on the law and no call
+    to the constraint law, which numba would otherwise surround with reference counts
+    of every array it touches (atomic operations it cannot prune across a call that may
+    fail), twice the cost of the closed form itself."""
+    return isinstance(cf_type, types.Array) and not cf_type.mutable
 
 
 @njit(cache=True, inline="always", error_model="numpy")
@@ -270,14 +285,26 @@ def _vhc(mp, cf, row: int, x) -> float:
 
 
 @njit(cache=True, inline="always", error_model="numpy")
-def torque(mp, cf, row: int, x) -> float:
-    """Hip torque [N·m] of the law ``cf`` at state ``x``; ``row`` is the VHC constraint."""
+def _law_torque(mp, cf, row: int, x) -> float:
     kind = cf[0]
     if kind == PASSIVE:
         return 0.0
     if kind == PD:
         return _saturate(cf[4] * (cf[7] - x[1]) - cf[5] * x[3], cf[6])
     return _vhc(mp, cf, row, x)
+
+
+def torque(mp, cf, row: int, x) -> float:
+    """Hip torque [N·m] of the law ``cf`` at state ``x``; ``row`` is the VHC constraint
+    (the passive law's constant 0 when numba compiles the caller for it, :func:`is_passive`)."""
+    return _law_torque(mp, cf, row, x)
+
+
+@overload(torque, inline="always")
+def _torque(mp, cf, row, x):
+    if is_passive(cf):
+        return lambda mp, cf, row, x: 0.0
+    return lambda mp, cf, row, x: _law_torque(mp, cf, row, x)
 
 
 @njit(cache=True, error_model="numpy")

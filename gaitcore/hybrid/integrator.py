@@ -26,7 +26,7 @@ from scipy.integrate._ivp import dop853_coefficients as _dop
 from gaitcore.hybrid import walker_kernel as wk
 from gaitcore.hybrid.compass_kernel import accelerations
 from gaitcore.hybrid.controllers import _HEAD as _CF_HEAD
-from gaitcore.hybrid.controllers import HZD, general_torques, hzd_row, torque
+from gaitcore.hybrid.controllers import HZD, general_torques, hzd_row, is_passive, torque
 from gaitcore.vhc.hzd_kernel import decoupled
 
 N_STAGES = _dop.N_STAGES  # 12
@@ -85,6 +85,15 @@ def _compass_field(mp, cf, row: int, t: float, x, out) -> None:
     out[0], out[1], out[2], out[3] = x[2], x[3], a1, a2
 
 
+@njit(cache=True, inline="always", error_model="numpy")
+def _passive_field(mp, x, out) -> None:
+    """The compass gait's field under no torque: straight-line code (see
+    :func:`~gaitcore.hybrid.controllers.is_passive`), the numbers of ``_compass_field``
+    with ``u = 0``."""
+    a1, a2 = accelerations(mp, x[0], x[1], x[2], x[3], 0.0)
+    out[0], out[1], out[2], out[3] = x[2], x[3], a1, a2
+
+
 def field(mp, cf, row: int, t: float, x, out) -> None:
     """``ẋ`` of the swing phase into ``out``; ``row`` selects the constraint. The compass
     gait by its closed form, any other walker by the model kernels (chosen by the
@@ -97,6 +106,8 @@ def field(mp, cf, row: int, t: float, x, out) -> None:
 
 @overload(field, inline="always")
 def _field(mp, cf, row, t, x, out):
+    if wk.is_compass(mp) and is_passive(cf):
+        return lambda mp, cf, row, t, x, out: _passive_field(mp, x, out)
     if wk.is_compass(mp):
         return lambda mp, cf, row, t, x, out: _compass_field(mp, cf, row, t, x, out)
     return lambda mp, cf, row, t, x, out: _general_field(mp, cf, row, x, out)

@@ -38,12 +38,15 @@ def warm_up() -> float:
     start = time.perf_counter()
     model = CompassGait.goswami()
     q, dq = np.array([1.35, -2.7]), np.array([1.09, -0.72])
-    for sample_dt in (None, 0.05):
-        simulate(model, q, dq, terrain=Slope(0.0525), steps=1, sample_dt=sample_dt,
-                 engine="compiled")
-    simulate(model, q, dq, terrain=Slope(0.0525), steps=1, sample_dt=0.05,
-             engine="compiled", on_step=_carry_on)
-    simulate_batch(model, q, dq, terrain=Slope(0.0525), steps=1, controller=JointPD(-2.7))
+    # The passive law and every other compass law are compiled apart
+    # (controllers.is_passive): each needs its own warm-up.
+    for law in (None, JointPD(-2.7)):
+        for sample_dt in (None, 0.05):
+            simulate(model, q, dq, terrain=Slope(0.0525), steps=1, sample_dt=sample_dt,
+                     engine="compiled", controller=law)
+        simulate(model, q, dq, terrain=Slope(0.0525), steps=1, sample_dt=0.05,
+                 engine="compiled", on_step=_carry_on, controller=law)
+        simulate_batch(model, q, dq, terrain=Slope(0.0525), steps=1, controller=law)
     rabbit = walker_preset("rabbit")  # a start just after a foot strike, on a 0.75 m/s gait
     q5 = np.array([1.17623637, 0.4398121, -3.08699952, 3.33014533, -0.01716519])
     dq5 = np.array([2.93974809, -3.79116181, 1.10894159, -0.94909095, 2.91325827])

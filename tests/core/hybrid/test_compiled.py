@@ -188,6 +188,24 @@ def test_the_kernel_survives_nan_and_inf():
     assert out[0] in range(9)
 
 
+@pytest.mark.parametrize("terrain", ["slope", "blocks"])
+def test_the_passive_law_compiled_apart_walks_as_the_general_law_path(terrain):
+    """The passive law has its own compiled code (a read-only controller array, no branch
+    on the law in the field); a writable copy of the same array runs the code every law
+    shares, which reads kind PASSIVE and applies u = 0. Both must give the same walk to
+    the last bit: 100 steps of the Goswami cycle (records, final state, samples)."""
+    P = problem(PRESETS["goswami"], TERRAINS[terrain], None, GuardRule())
+    assert not P[1].flags.writeable
+    shared = (P[0], P[1].copy(), P[2], P[3])
+    x0 = np.r_[CYCLE[0], CYCLE[1]]
+    for dt in (-1.0, 0.01):
+        a = kernel.walk(P, x0, 0.0, 0.0, 100, 1000.0, 1e-10, 1e-12, dt)
+        b = kernel.walk(shared, x0, 0.0, 0.0, 100, 1000.0, 1e-10, 1e-12, dt)
+        assert a[0] == b[0] and a[1] == b[1]
+        for i in (2, 3, 4, 5):
+            np.testing.assert_array_equal(a[i], b[i])
+
+
 def test_bad_engine_options_raise_value_errors():
     with pytest.raises(ValueError, match="engine must be"):
         simulate(PRESETS["goswami"], *CYCLE, engine="fast")
