@@ -76,10 +76,9 @@ def problem(model: CompassGait | Walker, terrain: Terrain, controller: object,
         if len(_PROBLEMS) >= 8:
             _PROBLEMS.clear()
         kept = _PROBLEMS[key] = (model, terrain, rule, _arrays(model, terrain, rule))
-    mp, passive, tr, rule_arr, walker = kept[3]
-    if walker is None:  # the compass gait's closed forms
-        cf = passive.copy() if controller is None else controller_arrays(controller)
-        return mp.copy(), cf, tr.copy(), rule_arr.copy()
+    mp, tr, rule_arr, walker = kept[3]
+    if walker is None:  # the compass gait's closed forms (the passive law's array read-only)
+        return mp.copy(), controller_arrays(controller), tr.copy(), rule_arr.copy()
     cf = general_controller_arrays(walker, controller)  # a fresh head when passive
     return mp, cf, tr.copy(), rule_arr.copy()  # a walker's array is read-only
 
@@ -89,18 +88,16 @@ _PROBLEMS: dict[tuple[int, int, int], tuple] = {}
 
 
 def _arrays(model: CompassGait | Walker, terrain: Terrain, rule: GuardRule) -> tuple:
-    """``(walker, passive law, terrain, rule)`` arrays and the general walker (``None``
-    for the compass gait's closed forms)."""
+    """``(walker, terrain, rule)`` arrays and the general walker (``None`` for the compass
+    gait's closed forms)."""
     lift = rule.lift_off(model)
     rule_arr = np.array([rule.min_step_length, rule.min_hip_height,
                          float(rule.check_swing_path), float(lift)])
     if isinstance(model, CompassGait) and lift:  # the lift-off check needs the link tree
         model = general(model)
     if isinstance(model, Walker):
-        return (check_kind(walker_params(model)), None, terrain_arrays(terrain), rule_arr,
-                model)
-    return (check_kind(compass_params(model)), controller_arrays(None),
-            terrain_arrays(terrain), rule_arr, None)
+        return check_kind(walker_params(model)), terrain_arrays(terrain), rule_arr, model
+    return check_kind(compass_params(model)), terrain_arrays(terrain), rule_arr, None
 
 
 def run(model: CompassGait | Walker, q0: np.ndarray, dq0: np.ndarray, terrain: Terrain,
