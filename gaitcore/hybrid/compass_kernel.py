@@ -150,3 +150,29 @@ def impact(p, q, dq, nx: float, ny: float, tx: float, ty: float, out) -> bool:
     v_trail = sol[2] * tx + sol[3] * ty
     lifts = v_trail >= -1e-12 * max(1.0, math.hypot(sol[2], sol[3]))
     return pushes and lifts and math.isfinite(scale)
+
+
+# -- ground reaction ----------------------------------------------------------------------
+@njit(cache=True, error_model="numpy")
+def ground_reactions(p, gravity: float, q, dq, u):
+    """``(N, 2)`` world-frame force of the ground on the stance foot [N], ``F = Σ mᵢ c̈ᵢ +
+    m_tot g ŷ`` [WGC07 §3.5] at each of ``N`` states ``q, q̇`` ``(N, 2)`` under hip torques
+    ``u`` ``(N, 1)``, with :func:`accelerations`.
+
+    In the seed frame the masses' first moment is ``Σ mᵢ cᵢ = k₁ (cos q₁, sin q₁) + k₂
+    (cos q₁₂, sin q₁₂)``, ``k₁ = m (a + l) + m_H l``, ``k₂ = m b``, so ``Σ mᵢ c̈ᵢ`` is its
+    second derivative; the x component is then mirrored as ``seed_to_world`` does.
+    ``gravity`` is the model's ``g`` (not a slot of :func:`compass_params`).
+    """
+    l, m, a, b, mh = p[LEG], p[MASS], p[COM_A], p[COM_B], p[HIP_MASS]
+    k1, k2, weight = m * (a + l) + mh * l, m * b, p[TOTAL] * gravity
+    out = np.empty((q.shape[0], 2))
+    for i in range(q.shape[0]):
+        q1, q12, w1, w2 = q[i, 0], q[i, 0] + q[i, 1], dq[i, 0], dq[i, 1]
+        a1, a2 = accelerations(p, q[i, 0], q[i, 1], w1, w2, u[i, 0])
+        w12, a12 = w1 + w2, a1 + a2
+        c1, s1, c12, s12 = math.cos(q1), math.sin(q1), math.cos(q12), math.sin(q12)
+        fx = -k1 * (s1 * a1 + c1 * w1 * w1) - k2 * (s12 * a12 + c12 * w12 * w12)
+        fy = k1 * (c1 * a1 - s1 * w1 * w1) + k2 * (c12 * a12 - s12 * w12 * w12) + weight
+        out[i, 0], out[i, 1] = -fx, fy
+    return out

@@ -14,6 +14,7 @@ from collections.abc import Callable
 
 import numpy as np
 
+from gaitcore.hybrid import compass_kernel
 from gaitcore.hybrid.controllers import JointPD
 from gaitcore.model import rigid_body as rb
 from gaitcore.model.compass import CompassGait
@@ -112,7 +113,13 @@ def torques_at(model: CompassGait | Walker, u_of, t: np.ndarray, qs: np.ndarray,
 def ground_reactions(model: CompassGait | Walker, qs: np.ndarray, dqs: np.ndarray,
                      u: np.ndarray) -> np.ndarray:
     """``(N, 2)`` world-frame force of the ground on the stance foot [N] under torques
-    ``u`` (the model kernel's ``stance_force``, [WGC07 §3.5])."""
+    ``u`` (the model kernel's ``stance_force``, [WGC07 §3.5]; a compass gait's from its
+    closed form, :func:`~gaitcore.hybrid.compass_kernel.ground_reactions`)."""
+    if isinstance(model, CompassGait):
+        return compass_kernel.ground_reactions(
+            compass_kernel.compass_params(model), model.gravity,
+            np.ascontiguousarray(qs, dtype=float), np.ascontiguousarray(dqs, dtype=float),
+            np.ascontiguousarray(u, dtype=float).reshape(len(qs), 1))
     w = general(model)
     d = w.kernel_data() if w.mirror is not None else None
     parent, geom = (d.parent, d.geom) if d is not None else (w.parent, w.geom)
