@@ -17,6 +17,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 if TYPE_CHECKING:
+    from gaitcore.hybrid.simulate import Simulation
     from gaitcore.model.compass import CompassGait
     from gaitcore.model.walker import Walker
     from gaitcore.terrain.profiles import Terrain
@@ -42,10 +43,10 @@ def warm_up() -> float:
     # (controllers.is_passive): each needs its own warm-up.
     for law in (None, JointPD(-2.7)):
         for sample_dt in (None, 0.05):
-            simulate(model, q, dq, terrain=Slope(0.0525), steps=1, sample_dt=sample_dt,
-                     engine="compiled", controller=law)
-        simulate(model, q, dq, terrain=Slope(0.0525), steps=1, sample_dt=0.05,
-                 engine="compiled", on_step=_carry_on, controller=law)
+            _read(simulate(model, q, dq, terrain=Slope(0.0525), steps=1,
+                           sample_dt=sample_dt, engine="compiled", controller=law))
+        _read(simulate(model, q, dq, terrain=Slope(0.0525), steps=1, sample_dt=0.05,
+                       engine="compiled", on_step=_carry_on, controller=law))
         simulate_batch(model, q, dq, terrain=Slope(0.0525), steps=1, controller=law)
     rabbit = walker_preset("rabbit")  # a start just after a foot strike, on a 0.75 m/s gait
     q5 = np.array([1.17623637, 0.4398121, -3.08699952, 3.33014533, -0.01716519])
@@ -53,10 +54,10 @@ def warm_up() -> float:
     pd = JointPD((-0.36, -3.196, 3.096, -0.51), kp=(160.0, 226.0, 274.0, 464.0),
                  kd=(49.0, 17.6, 13.8, 38.3))
     for sample_dt in (None, 0.05):
-        simulate(rabbit, q5, dq5, steps=1, sample_dt=sample_dt, engine="compiled",
-                 controller=pd)
-    simulate(rabbit, q5, dq5, steps=1, sample_dt=0.05, engine="compiled", controller=pd,
-             on_step=_carry_on)
+        _read(simulate(rabbit, q5, dq5, steps=1, sample_dt=sample_dt, engine="compiled",
+                       controller=pd))
+    _read(simulate(rabbit, q5, dq5, steps=1, sample_dt=0.05, engine="compiled", controller=pd,
+                   on_step=_carry_on))
     simulate_batch(rabbit, q5, dq5, steps=1, controller=pd)
     _warm_hzd(rabbit)
     blocks = Blocks(np.array([-5.0, 0.4, 0.8, 10.0]), np.array([0.0, 0.025, 0.0]))
@@ -70,6 +71,12 @@ def _carry_on(k: int, t: float, q: np.ndarray, dq: np.ndarray) -> bool:
     return True
 
 
+def _read(sim: Simulation) -> None:
+    """Read a walk's fields computed on first read (its energy and ground reactions, the
+    compass gait's closed form or the model kernel's), compiling their kernels too."""
+    _ = sim.energy, sim.ground_reaction
+
+
 def _warm_hzd(walker: Walker) -> None:
     """A step of the optimiser's starting design under the HZD controller, started on it
     (the model kernels its construction and the on-constraint start call)."""
@@ -81,8 +88,8 @@ def _warm_hzd(walker: Walker) -> None:
     x0, c = initial_design(walker, 0.4, 5)
     outputs = constraint_from_design(walker, x0, c, 5)
     q, dq = on_constraint_state(walker, outputs, z0=1.0)
-    simulate(walker, q, dq, steps=1, sample_dt=0.05, engine="compiled",
-             controller=HZDController(walker, outputs))
+    _read(simulate(walker, q, dq, steps=1, sample_dt=0.05, engine="compiled",
+                   controller=HZDController(walker, outputs)))
 
 
 def _warm_planning(model: CompassGait, terrains: tuple[Terrain, ...]) -> None:

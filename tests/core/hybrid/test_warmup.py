@@ -1,6 +1,7 @@
 """warm_up() compiles what the server's walks call: after it, a fresh process running a
-stoppable walk (``on_step``), an HZD walk started on its constraint and a joint-PD walk
-adds no specialisation to any compiled kernel.
+stoppable walk (``on_step``), an HZD walk started on its constraint and a joint-PD walk,
+and reading their energies and ground reactions (computed on first read) as a response
+does, adds no specialisation to any compiled kernel.
 
 A kernel left out of the warm-up compiles on a user's first request instead; a server
 worker stopped at the synchronous time limit throws that compilation away, so under load
@@ -40,23 +41,28 @@ SCRIPT = textwrap.dedent("""
     found = kernels()
     before = {name: len(k.signatures) for name, k in found.items()}
     go = lambda k, t, q, dq: True
+
+    def walk(*args, **kw):  # as the server's response: the fields computed on first read too
+        sim = simulate(*args, **kw)
+        return sim.energy, sim.ground_reaction
+
     compass = CompassGait.goswami()
     q, dq = np.array([1.35, -2.7]), np.array([1.09, -0.72])
-    simulate(compass, q, dq, terrain=Slope(0.0525), steps=2, sample_dt=0.01, on_step=go)
+    walk(compass, q, dq, terrain=Slope(0.0525), steps=2, sample_dt=0.01, on_step=go)
     gait = hzd_gait("flat")
     vhc = ConstraintController(compass, gait.constraint, kp=2500.0, kd=100.0)
     q0, dq0 = gait.initial_state()
-    simulate(compass, q0, dq0, controller=vhc, steps=2, sample_dt=0.01, on_step=go)
+    walk(compass, q0, dq0, controller=vhc, steps=2, sample_dt=0.01, on_step=go)
     rabbit = walker_preset("rabbit")
     x0, c = initial_design(rabbit, 0.35, 5)
     outputs = constraint_from_design(rabbit, x0, c, 5)
     qa, dqa = on_constraint_state(rabbit, outputs, z0=1.2)
     hzd = HZDController(rabbit, outputs, kp=900.0, kd=60.0)
     for sample_dt in (None, 0.01):
-        simulate(rabbit, qa, dqa, controller=hzd, steps=1, sample_dt=sample_dt, on_step=go)
-        simulate(rabbit, qa, dqa, controller=hzd, steps=1, sample_dt=sample_dt)
+        walk(rabbit, qa, dqa, controller=hzd, steps=1, sample_dt=sample_dt, on_step=go)
+        walk(rabbit, qa, dqa, controller=hzd, steps=1, sample_dt=sample_dt)
     pd = JointPD(qa[1:].tolist(), kp=200.0, kd=20.0)
-    simulate(rabbit, qa, dqa, controller=pd, steps=1, sample_dt=0.01, on_step=go)
+    walk(rabbit, qa, dqa, controller=pd, steps=1, sample_dt=0.01, on_step=go)
     print(json.dumps({name: len(k.signatures) - before[name] for name, k in found.items()
                       if len(k.signatures) > before[name]}))
 """)
