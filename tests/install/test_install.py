@@ -175,8 +175,10 @@ def test_the_dockerfiles_install_serves_the_api_and_the_ui(tmp_path):
     env["PATH"] = f"{venv / 'bin'}{os.pathsep}{env.get('PATH', '')}"
     env["PIP_DISABLE_PIP_VERSION_CHECK"] = "1"  # as the Dockerfile; its cache stays on
     for step in _steps(tmp_path):
+        # A guard against a hung step, not a speed limit: the image's warm-up compiles every
+        # kernel cold, which takes over ten minutes on a loaded two-core machine.
         out = subprocess.run(["bash", "-c", step], cwd=ctx, env=env, capture_output=True,
-                             text=True, timeout=600)
+                             text=True, timeout=3600)
         assert out.returncode == 0, f"{step}\n{out.stdout[-3000:]}\n{out.stderr[-3000:]}"
 
     check = subprocess.run([str(venv / "bin" / "python"), "-m", "pip", "check"], env=env,
